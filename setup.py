@@ -38,6 +38,9 @@ setup(
     entry_points={
         'console_scripts': [
             'headneck = headneck_ros.cli:main',
+            'simulator = headneck_ros.nodes.simulator:main',
+            'load_input = headneck_ros.nodes.load_input:main',
+            'recorder = headneck_ros.nodes.recorder:main',
         ],
     },
 )

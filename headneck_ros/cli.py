@@ -1,0 +1,64 @@
+# Copyright 2026 headneck_ros developers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+The ``headneck`` command line.
+
+Each verb lives in ``headneck_ros.commands.<verb>`` as ``add_arguments(parser)`` and
+``main(args) -> int``, in the manner of ros2cli: argparse only wraps them, and a
+``HeadneckError`` becomes a one-line message and exit code 2.
+"""
+
+import argparse
+import importlib
+import sys
+
+from headneck_ros.errors import HeadneckError
+
+VERBS = {
+    'simulate': 'Simulate the head-neck model and write a CSV of the trajectory.',
+    'validate': "Compare DTM and RK4 in the layout of the paper's Tables 2-4.",
+    'demo': 'Run the simulator and load_input nodes, inject an impact, report the peaks.',
+    'analyze': 'Report head-injury metrics (HIC, BrIC, peaks) of recorded bags.',
+    'bag': 'Bag utilities: recover a bag whose recording was killed.',
+}
+
+
+def build_parser():
+    parser = argparse.ArgumentParser(
+        prog='headneck', description='Head-neck impact dynamics (DTM), ROS 2 streaming and '
+                                     'bag analysis.')
+    sub = parser.add_subparsers(dest='verb', metavar='VERB', required=True)
+    for verb, text in VERBS.items():
+        module = importlib.import_module(f'headneck_ros.commands.{verb}')
+        verb_parser = sub.add_parser(verb, help=text, description=text)
+        module.add_arguments(verb_parser)
+        verb_parser.set_defaults(main=module.main)
+    return parser
+
+
+def main(argv=None):
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return args.main(args)
+    except HeadneckError as error:
+        print(f'headneck {args.verb}: error: {error}', file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        return 130
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,259 @@
+# Copyright 2026 headneck_ros developers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Parameters of the model, the initial state and the solver.
+
+Names are the ROS parameter names of the simulator node (``model.head_mass``, ...); a parameter
+file in the ROS 2 layout (``simulator: ros__parameters: model: ...``) maps onto these dataclasses
+with :func:`load_file`, a flat ``{'model.head_mass': 4.0}`` dict with :func:`from_flat`.
+
+Units: kg, m, kg m^2, rad, s. Defaults of the geometry and masses are Table 1 of the paper
+(Adeleye et al. 2020); the joint stiffness and damping defaults are discussed in the README.
+"""
+
+from dataclasses import asdict, dataclass, field, fields, replace
+import math
+
+import yaml
+
+from headneck_ros.errors import HeadneckError, ParameterError
+
+VARIANTS = ('full', 'published')
+METHODS = ('dtm', 'rk4', 'scipy')
+
+
+def _vector(name, value, size=3):
+    try:
+        vec = tuple(float(v) for v in value)
+    except (TypeError, ValueError):
+        raise ParameterError(name, value, f'a list of {size} finite numbers') from None
+    if len(vec) != size or not all(math.isfinite(v) for v in vec):
+        raise ParameterError(name, value, f'a list of {size} finite numbers')
+    return vec
+
+
+def _number(name, value, low=-math.inf, high=math.inf, low_open=False):
+    ok = isinstance(value, (int, float)) and not isinstance(value, bool)
+    if ok:
+        value = float(value)
+        ok = math.isfinite(value) and (value > low if low_open else value >= low) and value <= high
+    if not ok:
+        bracket = '(' if low_open else '['
+        raise ParameterError(name, value, f'a finite number in {bracket}{low:g}, {high:g}]')
+    return value
+
+
+@dataclass(frozen=True)
+class ModelParams:
+    """
+    Physical parameters of the 3-DOF head-neck chain (DESIGN.md sections 1-3).
+
+    Stiffness, damping and rest position are per joint, in the order
+    (neck_flexion, head_flexion, torso_translation).
+    """
+
+    head_mass: float = 4.0             # m_H, kg (Table 1)
+    neck_mass: float = 1.2             # m_N, kg (Table 1)
+    body_mass: float = 100.0           # m_B, kg (Table 1)
+    neck_length: float = 0.12          # L, m (Table 1)
+    head_com_offset: float = 0.06      # h, m (Table 1)
+    head_inertia: float = 0.025        # H_zz, kg m^2 (Table 1)
+    neck_inertia: float = 0.003        # N_zz, kg m^2 (Table 1)
+    gravity: float = 9.81              # g, m/s^2
+    torso_axis_angle: float = 0.0      # alpha, rad (DESIGN.md section 1)
+    stiffness: tuple = (20.0, 5.0, 0.0)        # K, N m/rad, N m/rad, N/m (eq. 18)
+    damping: tuple = (0.6, 0.3, 0.0)           # D, N m s/rad, N m s/rad, N s/m (eq. 18)
+    rest_position: tuple = (0.0, 0.0, 0.0)     # q_0, rad, rad, m (eq. 18)
+    active_stiffness: tuple = (20.0, 10.0)     # neck, head joints at activation 1, N m/rad
+    active_damping: tuple = (1.0, 0.5)         # neck, head joints at activation 1, N m s/rad
+    head_load_mass: float = 0.0        # m_L, kg, carried on the head (DESIGN.md section 2)
+    head_load_offset: float = 0.15     # d_L, m along the head axis from the head-neck joint
+    variant: str = 'full'
+
+    def __post_init__(self):
+        positive = ('head_mass', 'neck_mass', 'body_mass', 'neck_length', 'head_inertia',
+                    'neck_inertia')
+        for name in positive:
+            object.__setattr__(self, name, _number(f'model.{name}', getattr(self, name),
+                                                   0.0, 1e6, low_open=True))
+        object.__setattr__(self, 'head_com_offset',
+                           _number('model.head_com_offset', self.head_com_offset, 0.0, 10.0,
+                                   low_open=True))
+        object.__setattr__(self, 'gravity', _number('model.gravity', self.gravity, 0.0, 100.0))
+        object.__setattr__(self, 'torso_axis_angle',
+                           _number('model.torso_axis_angle', self.torso_axis_angle,
+                                   -math.pi, math.pi))
+        object.__setattr__(self, 'head_load_mass',
+                           _number('model.head_load_mass', self.head_load_mass, 0.0, 1e3))
+        object.__setattr__(self, 'head_load_offset',
+                           _number('model.head_load_offset', self.head_load_offset, -10.0, 10.0))
+        for name, size in (('stiffness', 3), ('damping', 3), ('rest_position', 3),
+                           ('active_stiffness', 2), ('active_damping', 2)):
+            vec = _vector(f'model.{name}', getattr(self, name), size)
+            if name != 'rest_position' and min(vec) < 0.0:
+                raise ParameterError(f'model.{name}', list(vec),
+                                     f'{size} finite numbers >= 0')
+            object.__setattr__(self, name, vec)
+        if self.variant not in VARIANTS:
+            raise ParameterError('model.variant', self.variant, ' or '.join(VARIANTS))
+
+    @property
+    def total_mass(self):
+        """Mass moved by the torso translation, m_B + m_N + m_H' (DESIGN.md section 2, M33)."""
+        return self.body_mass + self.neck_mass + self.head_mass + self.head_load_mass
+
+    def head_with_load(self):
+        """
+        Return (m_H', h', H_zz') of the head with its carried load (DESIGN.md section 2).
+
+        The load is a point mass m_L at d_L on the head axis:
+        m_H' = m_H + m_L, h' = (m_H h + m_L d_L) / m_H',
+        H_zz' = H_zz + m_H (h - h')^2 + m_L (d_L - h')^2.
+        """
+        m_h, h, m_l, d_l = (self.head_mass, self.head_com_offset, self.head_load_mass,
+                            self.head_load_offset)
+        mass = m_h + m_l
+        com = (m_h * h + m_l * d_l) / mass
+        inertia = self.head_inertia + m_h * (h - com) ** 2 + m_l * (d_l - com) ** 2
+        return mass, com, inertia
+
+
+@dataclass(frozen=True)
+class InitialState:
+    """Initial generalized position (rad, rad, m) and velocity (rad/s, rad/s, m/s)."""
+
+    position: tuple = (0.0, 0.0, 0.0)
+    velocity: tuple = (0.0, 0.0, 0.0)
+
+    def __post_init__(self):
+        object.__setattr__(self, 'position', _vector('initial.position', self.position))
+        object.__setattr__(self, 'velocity', _vector('initial.velocity', self.velocity))
+
+
+@dataclass(frozen=True)
+class SolverOptions:
+    """
+    Integration method and its accuracy settings.
+
+    ``tolerance`` sets the DTM order and step (DESIGN.md section 4) and the rtol/atol of the
+    scipy reference; ``rk4_step`` is the fixed RK4 step and the RK4 fallback sub-step;
+    ``min_step`` is the smallest DTM step accepted before a step falls back to RK4.
+    """
+
+    method: str = 'dtm'
+    tolerance: float = 1e-12
+    rk4_step: float = 1e-4
+    min_step: float = 1e-9
+    max_step: float = 0.05
+    max_steps: int = 10_000_000
+
+    def __post_init__(self):
+        if self.method not in METHODS:
+            raise ParameterError('solver.method', self.method, ' or '.join(METHODS))
+        _number('solver.tolerance', self.tolerance, 1e-16, 1e-2)
+        _number('solver.rk4_step', self.rk4_step, 0.0, 1.0, low_open=True)
+        _number('solver.min_step', self.min_step, 0.0, 1.0, low_open=True)
+        _number('solver.max_step', self.max_step, 0.0, 10.0, low_open=True)
+        if not isinstance(self.max_steps, int) or self.max_steps < 1:
+            raise ParameterError('solver.max_steps', self.max_steps, 'an integer >= 1')
+
+
+@dataclass(frozen=True)
+class RunParams:
+    """Everything that defines a run: model, initial state and solver."""
+
+    model: ModelParams = field(default_factory=ModelParams)
+    initial: InitialState = field(default_factory=InitialState)
+    solver: SolverOptions = field(default_factory=SolverOptions)
+
+    def to_flat(self):
+        """Return the flat ROS-style dict, e.g. ``{'model.head_mass': 4.0, ...}``."""
+        flat = {}
+        for group in ('model', 'initial', 'solver'):
+            for key, value in asdict(getattr(self, group)).items():
+                flat[f'{group}.{key}'] = list(value) if isinstance(value, tuple) else value
+        return flat
+
+
+GROUPS = {'model': ModelParams, 'initial': InitialState, 'solver': SolverOptions}
+
+
+def from_flat(flat, base=None):
+    """
+    Build RunParams from a flat dict of ROS-style names, on top of ``base`` (default: defaults).
+
+    Unknown names raise ParameterError, so a typo in a parameter file is not silently ignored.
+    """
+    base = base or RunParams()
+    updates = {group: {} for group in GROUPS}
+    for name, value in flat.items():
+        group, _, key = name.partition('.')
+        cls = GROUPS.get(group)
+        if cls is None or key not in {f.name for f in fields(cls)}:
+            raise ParameterError(name, value, 'a known parameter name (see config/headneck.yaml)')
+        updates[group][key] = tuple(value) if isinstance(value, list) else value
+    try:
+        return RunParams(**{group: replace(getattr(base, group), **updates[group])
+                            for group in GROUPS})
+    except TypeError as error:  # a wrong type that the dataclass rejects before validation
+        raise ParameterError('parameters', flat, str(error)) from None
+
+
+def _flatten(tree, prefix=''):
+    flat = {}
+    for key, value in tree.items():
+        name = f'{prefix}{key}'
+        if isinstance(value, dict):
+            flat.update(_flatten(value, name + '.'))
+        else:
+            flat[name] = value
+    return flat
+
+
+def load_file(path, node='simulator', base=None):
+    """
+    Read a ROS 2 parameter file (``node: ros__parameters: ...``) into RunParams.
+
+    Only the ``model``, ``initial`` and ``solver`` groups are read here; the node's other
+    parameters (publish_rate, ...) are returned in the second element as a flat dict.
+    """
+    try:
+        with open(path, encoding='utf-8') as stream:
+            tree = yaml.safe_load(stream)
+    except OSError as error:
+        raise HeadneckError(f'cannot read parameter file {path}: {error.strerror}') from None
+    except yaml.YAMLError as error:
+        raise HeadneckError(f'parameter file {path} is not valid YAML: '
+                            f'{str(error).splitlines()[0]}') from None
+    try:
+        flat = _flatten(tree[node]['ros__parameters'])
+    except (KeyError, TypeError):
+        raise HeadneckError(f'parameter file {path} has no "{node}: ros__parameters:" '
+                            'section') from None
+    run = {k: v for k, v in flat.items() if k.partition('.')[0] in GROUPS}
+    rest = {k: v for k, v in flat.items() if k not in run}
+    return from_flat(run, base), rest
+
+
+def to_yaml(run, node='simulator', extra=None):
+    """Return the ROS 2 parameter-file text of ``run`` (the layout of config/headneck.yaml)."""
+    tree = {}
+    for name, value in {**run.to_flat(), **(extra or {})}.items():
+        node_tree = tree
+        *parents, leaf = name.split('.')
+        for part in parents:
+            node_tree = node_tree.setdefault(part, {})
+        node_tree[leaf] = value
+    return yaml.safe_dump({node: {'ros__parameters': tree}}, sort_keys=False)

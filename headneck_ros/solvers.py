@@ -1,0 +1,171 @@
+# Copyright 2026 headneck_ros developers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Solvers: multi-step DTM with RK4 fallback, fixed-step RK4, and scipy's solve_ivp as reference.
+
+All three return a :class:`Result`. A failure (step limit, non-finite state) is an outcome of
+the result, never an exception, a hang or a silent NaN: the samples end where the solution did.
+"""
+
+from dataclasses import dataclass, field
+import enum
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from headneck_ros import dtm, model
+from headneck_ros.loads import ACTIVATION, channel_values, compile_loads
+
+JOINT_NAMES = ('neck_flexion', 'head_flexion', 'torso_translation')
+STATE_NAMES = ('xi', 'psi', 'chi', 'dxi', 'dpsi', 'dchi')
+KINEMATICS_NAMES = ('head_ax', 'head_az', 'head_vx', 'head_vz', 'head_omega', 'head_alpha')
+
+
+class Outcome(enum.Enum):
+    """How an integration ended."""
+
+    SUCCESS = dtm.SUCCESS
+    STEP_LIMIT = dtm.STEP_LIMIT
+    NON_FINITE = dtm.NON_FINITE
+
+
+@dataclass
+class Result:
+    """
+    A solution sampled at ``t``.
+
+    t (n,) s; x (n, 6) state (q, u); du (n, 3) du/dt; kinematics: head COM velocity and
+    acceleration (m/s, m/s^2, world x and z), head angular velocity and acceleration about +y;
+    effort (n, 3) the visco-elastic joint torques and force (N m, N m, N) incl. activation.
+    """
+
+    t: np.ndarray
+    x: np.ndarray
+    du: np.ndarray
+    kinematics: dict
+    method: str
+    effort: np.ndarray = None
+    outcome: Outcome = Outcome.SUCCESS
+    steps: int = 0
+    fallbacks: int = 0
+    min_step: float = float('nan')
+    max_step: float = float('nan')
+    info: dict = field(default_factory=dict)
+
+    @property
+    def success(self):
+        """True when the integration reached its end time."""
+        return self.outcome is Outcome.SUCCESS
+
+    def columns(self):
+        """Return the named columns (state, then head kinematics) as a dict of arrays."""
+        cols = {'t': self.t}
+        cols.update({name: self.x[:, i] for i, name in enumerate(STATE_NAMES)})
+        cols.update({name: self.kinematics[name] for name in KINEMATICS_NAMES})
+        return cols
+
+
+def sample_times(t_end, rate, t0=0.0):
+    """Return the output instants t0, t0 + 1/rate, ... <= t_end (exact multiples)."""
+    n = int(np.floor((t_end - t0) * rate + 1e-9)) + 1
+    return t0 + np.arange(n) / rate
+
+
+def joint_efforts(p, compiled, t, x):
+    """Joint torques/force -K (q - q0) - D u with activation (paper eq. 18), shape (n, 3)."""
+    act = channel_values(compiled, ACTIVATION, t)[:, None]
+    k = p[9:12] + act * np.concatenate([p[18:20], [0.0]])
+    d = p[12:15] + act * np.concatenate([p[20:22], [0.0]])
+    return -k * (x[:, :3] - p[15:18]) - d * x[:, 3:]
+
+
+def propagate(p, compiled, opts, x0, t0, t_end, t):
+    """
+    Run the compiled DTM or RK4 kernel from (t0, x0) to t_end with output at ``t``.
+
+    Returns (t_stop, x_stop, out_x, out_a, outcome, steps, fallbacks, h_min, h_max).
+    """
+    out_x = np.full((t.size, 6), np.nan)
+    out_a = np.full((t.size, 3), np.nan)
+    t_stop, x_stop, outcome, steps, fallbacks, written, h_min, h_max = dtm.propagate(
+        np.asarray(x0, dtype=float), float(t0), float(t_end), t,
+        0 if opts.method == 'dtm' else 1, dtm.order_for(opts.tolerance), p,
+        compiled.pieces, compiled.points, compiled.breaks, opts.max_step, opts.min_step,
+        opts.rk4_step, opts.max_steps, out_x, out_a)
+    return t_stop, x_stop, out_x[:written], out_a[:written], Outcome(outcome), steps, \
+        fallbacks, h_min, h_max
+
+
+def _kernel(run, loads, t, method):
+    p = model.kernel_parameters(run.model)
+    compiled = compile_loads(loads, p[3])
+    opts = run.solver
+    x0 = np.array([*run.initial.position, *run.initial.velocity])
+    t_stop, _, x, du, outcome, steps, fallbacks, h_min, h_max = propagate(
+        p, compiled, opts, x0, t[0], t[-1], t)
+    if t.size and t[0] == t[-1]:
+        x, du = x0[None, :], model.rhs(t[0], x0, p, compiled)[None, 3:]
+    info = {'order': dtm.order_for(opts.tolerance) if method == 'dtm' else 4,
+            't_stop': t_stop}
+    return p, compiled, x, du, outcome, steps, fallbacks, h_min, h_max, info
+
+
+def _scipy(run, loads, t):
+    p = model.kernel_parameters(run.model)
+    compiled = compile_loads(loads, p[3])
+    tol = run.solver.tolerance
+    x = np.array([*run.initial.position, *run.initial.velocity])
+    edges = np.unique(np.concatenate([[t[0], t[-1]], compiled.breaks[
+        (compiled.breaks > t[0]) & (compiled.breaks < t[-1])]]))
+    xs, steps = [], 0
+    outcome = Outcome.SUCCESS
+    # Integrate between load breakpoints: the forcing is smooth only inside each piece.
+    for i, (a, b) in enumerate(zip(edges[:-1], edges[1:])):
+        last = i == edges.size - 2
+        mask = (t >= a) & ((t <= b) if last else (t < b))
+        sol = solve_ivp(model.rhs, (a, b), x, method='DOP853', rtol=tol, atol=tol,
+                        t_eval=t[mask], args=(p, compiled), dense_output=False)
+        steps += sol.t.size
+        if sol.status != 0 or not np.isfinite(sol.y).all():
+            outcome = Outcome.NON_FINITE
+            break
+        xs.append(sol.y.T)
+        end = solve_ivp(model.rhs, (a, b), x, method='DOP853', rtol=tol, atol=tol,
+                        args=(p, compiled)) if sol.t.size == 0 or sol.t[-1] != b else sol
+        x = end.y[:, -1]
+        steps += int(end.nfev) if end is not sol else int(sol.nfev)
+    x_out = np.concatenate(xs) if xs else np.empty((0, 6))
+    du = np.array([model.rhs(ti, xi, p, compiled)[3:] for ti, xi in zip(t, x_out)])
+    return p, compiled, x_out, du.reshape(-1, 3), outcome, steps, 0, np.nan, np.nan, {}
+
+
+def solve(run, loads=(), t_end=1.0, rate=1000.0, times=None):
+    """
+    Solve the model of ``run`` (params.RunParams) under ``loads`` from t = 0 to ``t_end``.
+
+    Output at ``rate`` Hz (or at the given sorted ``times``), by the method of
+    ``run.solver.method``: 'dtm', 'rk4' or 'scipy' (DOP853 with rtol = atol = tolerance).
+    """
+    t = sample_times(t_end, rate) if times is None else np.asarray(times, dtype=float)
+    method = run.solver.method
+    if method == 'scipy':
+        solution = _scipy(run, loads, t)
+    else:
+        solution = _kernel(run, loads, t, method)
+    p, compiled, x, du, outcome, steps, fallbacks, h_min, h_max, info = solution
+    t = t[:x.shape[0]]
+    kin = model.head_kinematics(x[:, :3], x[:, 3:], du, p)
+    return Result(t, x, du, kin, method, joint_efforts(p, compiled, t, x), outcome, steps,
+                  fallbacks, h_min, h_max, info)
