@@ -24,11 +24,10 @@ not assume the symmetry: scipy maximises the analytic integral over (t1, d) at t
 and the closed form is checked against it too.
 """
 
+from headneck_ros import metrics
 import numpy as np
 import pytest
 from scipy import optimize
-
-from headneck_ros import metrics
 
 
 def _half_sine_integral(t1, t2, amplitude, duration):
