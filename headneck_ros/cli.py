@@ -35,8 +35,15 @@ VERBS = {
 }
 
 
+class _Parser(argparse.ArgumentParser):
+    """An ArgumentParser whose errors are one line, ``headneck VERB: error: ...``."""
+
+    def error(self, message):
+        self.exit(2, f'{self.prog}: error: {message}\n')
+
+
 def build_parser():
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog='headneck', description='Head-neck impact dynamics (DTM), ROS 2 streaming and '
                                      'bag analysis.')
     sub = parser.add_subparsers(dest='verb', metavar='VERB', required=True)

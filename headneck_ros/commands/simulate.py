@@ -71,6 +71,8 @@ def write_csv(path, result):
 def main(args):
     if not (args.t_end > 0 and args.rate > 0):
         raise HeadneckError(f'--t-end ({args.t_end}) and --rate ({args.rate}) must be > 0')
+    if args.t_end * args.rate > 1e7:
+        raise HeadneckError(f'--t-end x --rate = {args.t_end * args.rate:g} samples: at most 1e7')
     run = run_params(args)
     impact = []
     if any(args.impact_force):

@@ -1,0 +1,101 @@
+# Copyright 2026 headneck_ros developers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""The headneck command line: outputs, --help, and one-line errors for bad input."""
+
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from headneck_ros import cli, loads, params, solvers
+
+HEADER = 't,xi,psi,chi,dxi,dpsi,dchi'
+
+
+def headneck(*args, cwd=None):
+    return subprocess.run([sys.executable, '-m', 'headneck_ros.cli', *args], cwd=cwd,
+                          capture_output=True, text=True, timeout=120)
+
+
+def test_simulate_writes_csv_equal_to_solver(tmp_path):
+    out = tmp_path / 'run.csv'
+    rc = cli.main(['simulate', '--t-end', '0.3', '--rate', '500', '--impact-force', '300', '50',
+                   '-o', str(out)])
+    assert rc == 0
+    header = out.read_text().splitlines()[0]
+    assert header.startswith(HEADER + ',head_ax,head_az')
+    data = np.loadtxt(out, delimiter=',', skiprows=1)
+    assert data.shape == (151, len(header.split(',')))
+    ref = solvers.solve(params.RunParams(), [loads.Impact(force=(300.0, 50.0))], 0.3, 500)
+    np.testing.assert_allclose(data[:, 1:7], ref.x, rtol=1e-10, atol=1e-12)
+
+
+def test_simulate_methods_agree(tmp_path):
+    runs = {}
+    for method in params.METHODS:
+        out = tmp_path / f'{method}.csv'
+        assert cli.main(['simulate', '--method', method, '--t-end', '0.2', '-o', str(out)]) == 0
+        runs[method] = np.loadtxt(out, delimiter=',', skiprows=1)[:, 1:7]
+    assert np.abs(runs['dtm'] - runs['scipy']).max() < 1e-9
+    assert np.abs(runs['rk4'] - runs['scipy']).max() < 1e-7
+
+
+def test_validate_prints_tables_for_both_variants(tmp_path):
+    result = headneck('validate', '--plot', str(tmp_path / 'v.png'))
+    assert result.returncode == 0, result.stderr
+    assert result.stdout.count('Error of DTM') == 6
+    assert 'variant published' in result.stdout and 'variant full' in result.stdout
+    assert (tmp_path / 'v.png').stat().st_size > 10_000
+
+
+def test_offline_demo(tmp_path):
+    result = headneck('demo', '--offline', '--output', str(tmp_path))
+    assert result.returncode == 0, result.stderr
+    assert 'max |DTM - RK4|' in result.stdout
+    assert (tmp_path / 'dtm_vs_rk4.png').exists()
+
+
+@pytest.mark.parametrize('verb', list(cli.VERBS))
+def test_help(verb):
+    result = headneck(verb, '--help')
+    assert result.returncode == 0
+    assert 'usage: headneck' in result.stdout
+
+
+@pytest.mark.parametrize('args, message', [
+    (['simulate', '--t-end', 'x', '-o', 'a.csv'], 'invalid float value'),
+    (['simulate', '--t-end', '-1', '-o', 'a.csv'], 'must be > 0'),
+    (['simulate', '--impact-force', 'nan', '0', '-o', 'a.csv'], 'not a finite number'),
+    (['simulate', '--impact-duration', '0', '-o', 'a.csv'], 'duration'),
+    (['simulate', '--params', 'missing.yaml', '-o', 'a.csv'], 'cannot read parameter file'),
+    (['simulate', '--params', 'bad.yaml', '-o', 'a.csv'], 'model.head_mass=-4.0'),
+    (['simulate', '--params', 'typo.yaml', '-o', 'a.csv'], 'model.head_mas'),
+    (['simulate', '--tol', '0', '-o', 'a.csv'], 'solver.tolerance'),
+    (['simulate', '-o', 'no/such/dir/a.csv'], 'cannot write'),
+    (['nonsense'], 'invalid choice'),
+])
+def test_bad_input_is_one_line(tmp_path, args, message):
+    (tmp_path / 'bad.yaml').write_text(
+        'simulator:\n  ros__parameters:\n    model:\n      head_mass: -4.0\n')
+    (tmp_path / 'typo.yaml').write_text(
+        'simulator:\n  ros__parameters:\n    model:\n      head_mas: 4.0\n')
+    result = headneck(*args, cwd=tmp_path)
+    assert result.returncode != 0
+    assert 'Traceback' not in result.stderr
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 and message in lines[0], result.stderr
+    assert not os.path.exists(tmp_path / 'a.csv')
