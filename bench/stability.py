@@ -1,0 +1,46 @@
+# Copyright 2026 headneck_ros developers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Upright stability of the default joint stiffness and damping (README, "Parameters").
+
+Prints the gravity stiffness at xi = psi = 0 (DESIGN.md section 2, the Hessian of P), the
+eigenvalues of K - d2P/dq2 (positive: the upright head is stable), and the frequencies and
+modal damping ratios of the two neck modes of the linearised model.
+"""
+
+import numpy as np
+
+from headneck_ros import model, params
+
+
+def main():
+    p = model.kernel_parameters(params.ModelParams())
+    m_h, m_n, length, h, g = p[0], p[1], p[2], p[3], p[6]
+    a = m_n * length / 2 + m_h * length
+    hessian = np.array([[(a + m_h * h) * g, m_h * h * g], [m_h * h * g, m_h * h * g]])
+    stiffness = np.diag(p[9:11]) - hessian
+    damping = np.diag(p[12:14])
+    mass = model.mass_matrix(np.zeros(3), p)[:2, :2]
+    print(f'gravity stiffness: neck {hessian[0, 0]:.2f} N m/rad, head {hessian[1, 1]:.2f} N m/rad')
+    print('eigenvalues of K - d2P/dq2:', ', '.join(f'{v:.2f}' for v in
+                                                  np.linalg.eigvalsh(stiffness)), 'N m/rad')
+    omega2, modes = np.linalg.eig(np.linalg.solve(mass, stiffness))
+    for w2, phi in sorted(zip(omega2, modes.T), key=lambda item: item[0]):
+        zeta = (phi @ damping @ phi) / (2 * np.sqrt((phi @ stiffness @ phi) * (phi @ mass @ phi)))
+        print(f'mode {np.sqrt(w2) / (2 * np.pi):.2f} Hz, damping ratio {zeta:.2f}')
+
+
+if __name__ == '__main__':
+    main()
