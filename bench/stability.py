@@ -20,9 +20,8 @@ eigenvalues of K - d2P/dq2 (positive: the upright head is stable), and the frequ
 modal damping ratios of the two neck modes of the linearised model.
 """
 
-import numpy as np
-
 from headneck_ros import model, params
+import numpy as np
 
 
 def main():
@@ -34,8 +33,8 @@ def main():
     damping = np.diag(p[12:14])
     mass = model.mass_matrix(np.zeros(3), p)[:2, :2]
     print(f'gravity stiffness: neck {hessian[0, 0]:.2f} N m/rad, head {hessian[1, 1]:.2f} N m/rad')
-    print('eigenvalues of K - d2P/dq2:', ', '.join(f'{v:.2f}' for v in
-                                                  np.linalg.eigvalsh(stiffness)), 'N m/rad')
+    eigen = ', '.join(f'{v:.2f}' for v in np.linalg.eigvalsh(stiffness))
+    print(f'eigenvalues of K - d2P/dq2: {eigen} N m/rad')
     omega2, modes = np.linalg.eig(np.linalg.solve(mass, stiffness))
     for w2, phi in sorted(zip(omega2, modes.T), key=lambda item: item[0]):
         zeta = (phi @ damping @ phi) / (2 * np.sqrt((phi @ stiffness @ phi) * (phi @ mass @ phi)))

@@ -31,9 +31,8 @@ into the arrays the solver kernels read; steps of the solver end on every piece 
 from dataclasses import dataclass
 import math
 
-import numpy as np
-
 from headneck_ros.errors import LoadError
+import numpy as np
 
 POLY, SINE = 0, 1
 N_GENERALIZED = 3
@@ -290,7 +289,7 @@ class CompiledLoads:
 
     @property
     def n_channels(self):
-        """Number of input channels: 3 generalized, activation, 3 per point."""
+        """Return the number of input channels: 3 generalized, activation, 3 per point."""
         return FIRST_POINT + 3 * self.points.shape[0]
 
 

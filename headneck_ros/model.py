@@ -24,9 +24,8 @@ tests check them against a sympy.physics.mechanics derivation. The DTM and RK4 k
 :mod:`headneck_ros.dtm` implement the same equations as Taylor-coefficient recurrences.
 """
 
-import numpy as np
-
 from headneck_ros import loads as loads_mod
+import numpy as np
 
 
 def kernel_parameters(model):

@@ -26,9 +26,8 @@ Units: kg, m, kg m^2, rad, s. Defaults of the geometry and masses are Table 1 of
 from dataclasses import asdict, dataclass, field, fields, replace
 import math
 
-import yaml
-
 from headneck_ros.errors import HeadneckError, ParameterError
+import yaml
 
 VARIANTS = ('full', 'published')
 METHODS = ('dtm', 'rk4', 'scipy')

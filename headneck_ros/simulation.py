@@ -23,12 +23,11 @@ target and returns the dense output at the requested instants, from the same ker
 
 from dataclasses import replace
 
-import numpy as np
-
 from headneck_ros import model
 from headneck_ros.loads import compile_loads
 from headneck_ros.params import RunParams
 from headneck_ros.solvers import joint_efforts, Outcome, propagate, Result
+import numpy as np
 
 
 class Simulation:

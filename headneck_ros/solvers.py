@@ -22,11 +22,10 @@ the result, never an exception, a hang or a silent NaN: the samples end where th
 from dataclasses import dataclass, field
 import enum
 
-import numpy as np
-from scipy.integrate import solve_ivp
-
 from headneck_ros import dtm, model
 from headneck_ros.loads import ACTIVATION, channel_values, compile_loads
+import numpy as np
+from scipy.integrate import solve_ivp
 
 JOINT_NAMES = ('neck_flexion', 'head_flexion', 'torso_translation')
 STATE_NAMES = ('xi', 'psi', 'chi', 'dxi', 'dpsi', 'dchi')
@@ -66,11 +65,11 @@ class Result:
 
     @property
     def success(self):
-        """True when the integration reached its end time."""
+        """Return True when the integration reached its end time."""
         return self.outcome is Outcome.SUCCESS
 
     def columns(self):
-        """Return the named columns (state, then head kinematics) as a dict of arrays."""
+        """Return the state, then the head kinematics, as a dict of named arrays."""
         cols = {'t': self.t}
         cols.update({name: self.x[:, i] for i, name in enumerate(STATE_NAMES)})
         cols.update({name: self.kinematics[name] for name in KINEMATICS_NAMES})

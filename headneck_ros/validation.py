@@ -25,9 +25,8 @@ Fourier forcing of eq. 24 on each equation.
 
 from dataclasses import replace
 
-import numpy as np
-
 from headneck_ros import loads, params, solvers
+import numpy as np
 
 TABLE_TIMES = np.arange(11.0)
 CASE_POSITION = (3.0, 0.36012341, -1.0)

@@ -18,10 +18,9 @@ import os
 import subprocess
 import sys
 
+from headneck_ros import cli, loads, params, solvers
 import numpy as np
 import pytest
-
-from headneck_ros import cli, loads, params, solvers
 
 HEADER = 't,xi,psi,chi,dxi,dpsi,dchi'
 

@@ -24,10 +24,9 @@ comparison and writes a plot: no ROS needed.
 import os
 import time
 
-import numpy as np
-
 from headneck_ros import loads, params, solvers, validation
 from headneck_ros.errors import HeadneckError
+import numpy as np
 
 
 def add_arguments(parser):
@@ -48,11 +47,12 @@ def offline(t_end, plot):
         results[method] = solvers.solve(run, impact, t_end)
         elapsed = time.perf_counter() - start
         res = results[method]
-        print(f'{method}: {res.steps} steps, {res.fallbacks} RK4 fallbacks, {elapsed * 1e3:.1f} ms, '
-              f'peak |psi| {np.abs(res.x[:, 1]).max():.6f} rad, '
+        print(f'{method}: {res.steps} steps, {res.fallbacks} RK4 fallbacks, '
+              f'{elapsed * 1e3:.1f} ms, peak |psi| {np.abs(res.x[:, 1]).max():.6f} rad, '
               f'peak |head omega| {np.abs(res.kinematics["head_omega"]).max():.4f} rad/s')
     diff = np.abs(results['dtm'].x - results['rk4'].x).max()
-    print(f'max |DTM - RK4| over the state: {diff:.3e} (RK4 h = {params.SolverOptions().rk4_step:g} s)')
+    print(f'max |DTM - RK4| over the state: {diff:.3e} '
+          f'(RK4 h = {params.SolverOptions().rk4_step:g} s)')
     series = {name.upper(): (res.t, {'xi (rad)': res.x[:, 0], 'psi (rad)': res.x[:, 1],
                                      'chi (m)': res.x[:, 2],
                                      'head alpha (rad/s^2)': res.kinematics['head_alpha']})

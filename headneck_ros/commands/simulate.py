@@ -16,10 +16,9 @@
 
 import sys
 
-import numpy as np
-
 from headneck_ros import loads, params, solvers
 from headneck_ros.errors import HeadneckError
+import numpy as np
 
 
 def add_arguments(parser):
@@ -34,7 +33,8 @@ def add_arguments(parser):
     parser.add_argument('--impact-force', type=float, nargs=2, metavar=('FX', 'FZ'),
                         default=defaults.force,
                         help='peak impact force at the head COM, world frame, N '
-                             f'(default {defaults.force[0]:g} {defaults.force[1]:g}); 0 0 for none')
+                             f'(default {defaults.force[0]:g} {defaults.force[1]:g}); '
+                             '0 0 for none')
     parser.add_argument('--impact-duration', type=float, default=defaults.duration,
                         help=f'impact duration, s (default {defaults.duration:g})')
     parser.add_argument('--impact-start', type=float, default=defaults.start,

@@ -14,10 +14,9 @@
 
 """``headneck validate``: the paper's Tables 2-4 comparison, DTM against RK4, both variants."""
 
-import numpy as np
-
 from headneck_ros import validation
 from headneck_ros.errors import HeadneckError
+import numpy as np
 
 
 def add_arguments(parser):
