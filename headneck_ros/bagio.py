@@ -516,11 +516,17 @@ def _locate(path):
             files.append(path / (name + '.zstd'))
         else:
             warnings.append(f'{candidate}: listed in metadata.yaml but missing')
+    for sub in sorted(path.glob('*.open')):
+        if sub.is_dir():
+            warnings.append(f'{sub}: open segment (recording running or killed), not read; '
+                            'see headneck bag recover')
     listed = {p.name for p in files}
     for extra in found:
         if extra.name not in listed:
             warnings.append(f'{extra}: not listed in metadata.yaml, not read (a segment whose '
                             'recording was killed? see headneck bag recover)')
+    if not names:
+        raise BagError(f'{path}: metadata.yaml lists no storage file (empty recording?)')
     if not files:
         raise BagError(f'{path}: none of the storage files in metadata.yaml exists')
     return _Layout(path, storage, files, metadata, warnings)
@@ -1229,6 +1235,14 @@ def _params_of(layout, sinks, warnings):
                 continue
             if isinstance(custom, dict) and PARAMS_KEY in custom:
                 texts.append((path, custom[PARAMS_KEY]))
+    if not texts and layout.path.is_dir() and (layout.path / 'params.yaml').is_file():
+        # The recorder's ROS-layout copy (``node: ros__parameters: {model: {...}}``).
+        try:
+            tree = yaml.safe_load((layout.path / 'params.yaml').read_text())
+            node = next(iter(tree.values()))['ros__parameters']
+            return _flatten(node), None
+        except (OSError, yaml.YAMLError, AttributeError, KeyError, TypeError, StopIteration):
+            warnings.append(f'{layout.path / "params.yaml"}: unreadable, run parameters unknown')
     if not texts:
         return None, None
     path, text = texts[0]
@@ -1237,6 +1251,17 @@ def _params_of(layout, sinks, warnings):
     except BagError as error:
         warnings.append(f'{path}: {error}')
         return None, text
+
+
+def _flatten(tree, prefix=''):
+    flat = {}
+    for key, value in tree.items():
+        name = f'{prefix}{key}'
+        if isinstance(value, dict):
+            flat.update(_flatten(value, name + '.'))
+        else:
+            flat[name] = value
+    return flat
 
 
 def _collect_warnings(layout, sinks):
