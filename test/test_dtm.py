@@ -112,7 +112,7 @@ def test_dtm_exponential_decay(gravity):
 
 
 def _oscillator(k, d, chi0, v0, offset):
-    """Closed form of m x'' + d x' + k x = 0 about ``offset`` (underdamped)."""
+    """Return the closed form of m x'' + d x' + k x = 0 about ``offset`` (underdamped)."""
     wn = math.sqrt(k / M_TOT)
     zeta = d / (2 * math.sqrt(k * M_TOT))
     wd = wn * math.sqrt(1 - zeta ** 2)
@@ -199,7 +199,7 @@ def test_gravity_stiffness_with_head_joint_locked():
     eps = 1e-6
     # G enters M q'' + c + G = tau: dG1/dxi < 0 is a negative (destabilising) stiffness.
     stiff = (model.gravity_terms(np.array([eps, 0, 0]), p)[0]
-              - model.gravity_terms(np.array([-eps, 0, 0]), p)[0]) / (2 * eps)
+             - model.gravity_terms(np.array([-eps, 0, 0]), p)[0]) / (2 * eps)
     assert stiff == pytest.approx(-7.8, abs=0.05)
     assert 9.0 < _critical_neck_stiffness(m) < 11.0
 
@@ -231,7 +231,7 @@ def test_rk4_convergence_order_is_four():
     m = ModelParams(stiffness=(20.0, 5.0, 400.0), damping=(0.6, 0.3, 20.0))
     load_list = [loads.FourierForcing(0, 6.0, a0=0.5, a=(1.0,), b=(0.5,)),
                  loads.FourierForcing(2, 4.0, b=(50.0,), a=(0.0,))]
-    initial = dict(position=(0.2, -0.1, 0.0), velocity=(1.0, 0.0, 0.1))
+    initial = {'position': (0.2, -0.1, 0.0), 'velocity': (1.0, 0.0, 0.1)}
     ref = solvers.solve(_run(m, tolerance=1e-15, **initial), load_list, 1.0, 1.0)
     errors = []
     for step in (8e-3, 4e-3, 2e-3, 1e-3):
