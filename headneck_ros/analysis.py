@@ -108,10 +108,9 @@ def series(bag):
     """
     js = bag.joint_states
     t = js.t
-    xi, psi, chi = (_column(js, name, 0) for name in ('neck_flexion', 'head_flexion',
-                                                         'torso_translation'))
-    xi_dot, psi_dot, chi_dot = (_column(js, name, 1) for name in (
-        'neck_flexion', 'head_flexion', 'torso_translation'))
+    joints = ('neck_flexion', 'head_flexion', 'torso_translation')
+    xi, psi, chi = (_column(js, name, 0) for name in joints)
+    xi_dot, psi_dot, chi_dot = (_column(js, name, 1) for name in joints)
     out = Series()
     q = out.quantities
     q['xi'], q['psi'], q['chi'] = (t, xi), (t, psi), (t, chi)

@@ -492,14 +492,21 @@ def _locate(path):
                 raise BagError(f'{metapath}: unsupported storage {storage!r}')
         except BagError:
             raise
-        except (OSError, yaml.YAMLError, KeyError, TypeError, ValueError) as error:
+        except yaml.YAMLError as error:
+            mark = getattr(error, 'problem_mark', None)
+            where = f' at line {mark.line + 1}' if mark is not None else ''
+            problem = getattr(error, 'problem', None) or 'error'
+            warnings.append(f'{metapath}: not valid YAML ({problem}{where}); '
+                            'reading the storage files directly')
+            metadata = None
+        except (OSError, KeyError, TypeError, ValueError) as error:
             warnings.append(f'{metapath}: unreadable ({_one_line(error)}); '
                             'reading the storage files directly')
             metadata = None
     if metadata is None:
         if not found:
-            raise BagError(f'{path}: not a rosbag2 bag (no metadata.yaml and no .mcap or .db3 '
-                           'file)')
+            what = 'unreadable metadata.yaml' if metapath.exists() else 'no metadata.yaml'
+            raise BagError(f'{path}: not a rosbag2 bag ({what} and no .mcap or .db3 file)')
         if not metapath.exists():
             warnings.append(f'{path}: no metadata.yaml; reading {len(found)} storage file(s) '
                             'directly')
@@ -635,10 +642,14 @@ class _McapScan:
                 break
             if body_start + length > size:
                 self._flush()
-                if op == 0x06:
-                    self._salvage_chunk(view[body_start:], pos)
-                self.sink.stopped(self.path, f'byte {pos} of {size}',
-                                  f'record of {length} bytes cut short: truncated')
+                reached = self._salvage_chunk(view[body_start:]) if op == 0x06 else None
+                if reached:
+                    self.sink.stopped(self.path, f'byte {body_start + reached} of {size}',
+                                      f'chunk at byte {pos} cut short: truncated; its complete '
+                                      'messages were read')
+                else:
+                    self.sink.stopped(self.path, f'byte {pos} of {size}',
+                                      f'record of {length} bytes cut short: truncated')
                 break
             body = view[body_start:body_start + length]
             if op != 0x07:
@@ -661,6 +672,10 @@ class _McapScan:
             else:
                 if done:
                     clean = True
+                    if not buf.endswith(_MCAP_MAGIC):
+                        self.sink.warnings.append(
+                            f'{self.path}: data section complete but the summary after byte '
+                            f'{body_start + length} is cut short (truncated file)')
                     break
             pos = body_start + length
         self._flush()
@@ -809,16 +824,17 @@ class _McapScan:
             topic, msgtype = self.channels.get(cid, ('', ''))
             if self.sink.wanted(topic, msgtype):
                 self.sink.add_list(topic, msgtype, log_times, payloads)
+        return pos
 
-    def _salvage_chunk(self, body, pos):
-        """Read the complete records of an uncompressed chunk cut short by truncation."""
+    def _salvage_chunk(self, body):
+        """Read the complete records of an uncompressed chunk cut short; return bytes used."""
         try:
             compression, p = _string(body, 28)
             if compression:
-                return
-            self._walk(bytes(body[p + 8:]), partial=True)
+                return None
+            return p + 8 + self._walk(bytes(body[p + 8:]), partial=True)
         except (ValueError, struct.error):
-            return
+            return None
 
 
 def _scan_mcap(path, sink):
@@ -1024,11 +1040,11 @@ def _matching(rows, template, variable):
     return ok
 
 
-def _decode_groups(rows, layout_of, decode_fast, decode_slow, warnings, label):
+def _decode_groups(rows, layout_of, decode_fast, decode_slow):
     """
     Decode rows of one length: fast for rows sharing a verified template, slow for the rest.
 
-    Returns a list of (row indices, decoded dict) pieces.
+    Returns a list of (row indices, decoded dict) pieces and the number of undecodable rows.
     """
     pieces = []
     remaining = np.arange(rows.shape[0])
@@ -1052,9 +1068,12 @@ def _decode_groups(rows, layout_of, decode_fast, decode_slow, warnings, label):
             pieces.append((np.array([index]), decode_slow(bytes(rows[index]))))
         except Exception:  # noqa: B902 - any failure of the deserializer means a damaged message
             bad += 1
+    return pieces, bad
+
+
+def _bad_warning(warnings, bad, label):
     if bad:
         warnings.append(f'{bad} {label} message(s) could not be decoded (damaged), skipped')
-    return pieces
 
 
 def _js_layout(buf):
@@ -1122,11 +1141,14 @@ def decode_joint_states(batches, warnings=None):
     """
     warnings = [] if warnings is None else warnings
     pieces = []
+    bad = 0
     for log_times, rows in _as_row_batches(batches):
-        for index, decoded in _decode_groups(rows, _js_layout, _js_fast, _js_slow, warnings,
-                                             'joint_states'):
+        decoded_groups, failed = _decode_groups(rows, _js_layout, _js_fast, _js_slow)
+        bad += failed
+        for index, decoded in decoded_groups:
             if index.size:
                 pieces.append((log_times[index], decoded))
+    _bad_warning(warnings, bad, 'joint_states')
     if not pieces:
         return None
     names = next((d['names'] for _, d in pieces if set(JOINT_NAMES) <= set(d['names'])),
@@ -1174,11 +1196,15 @@ def decode_stamped_vectors(batches, msgtype, warnings=None):
     warnings = [] if warnings is None else warnings
     label = msgtype.rsplit('/', 1)[-1]
     pieces = []
+    bad = 0
     for log_times, rows in _as_row_batches(batches):
-        for index, decoded in _decode_groups(rows, _vec_layout, _vec_fast,
-                                             _vec_slow_for(msgtype), warnings, label):
+        decoded_groups, failed = _decode_groups(rows, _vec_layout, _vec_fast,
+                                                _vec_slow_for(msgtype))
+        bad += failed
+        for index, decoded in decoded_groups:
             if index.size:
                 pieces.append((log_times[index], decoded))
+    _bad_warning(warnings, bad, label)
     if not pieces:
         return None
     t = np.concatenate([d['t'] for _, d in pieces])
