@@ -18,7 +18,7 @@ Tests of the head-injury metrics against closed forms and hand computations.
 HIC of a half-sine pulse: for ``a(t) = A sin(pi t / T)`` on [0, T] the optimal window of
 duration d is centred on the peak (the pulse is symmetric and unimodal), its integral is
 ``(2 A T / pi) sin(pi d / (2 T))``, so ``HIC(d) = d^-1.5 (2 A T / pi)^2.5 sin(x)^2.5`` with
-``x = pi d / (2 T)``; dHIC/dd = 0 gives ``tan x = 5 x / 3`` (x* = 1.1655...), and when the
+``x = pi d / (2 T)``; dHIC/dd = 0 gives ``tan x = 5 x / 3`` (x* = 1.0528...), and when the
 optimal d* = 2 T x* / pi exceeds the window W the maximum sits at d = W. The reference below does
 not assume the symmetry: scipy maximises the analytic integral over (t1, d) at tight tolerance,
 and the closed form is checked against it too.
