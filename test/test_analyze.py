@@ -108,7 +108,8 @@ def test_analysis_of_topic_run(tmp_path, storage):
     d = 2 * PULSE_DURATION * x / np.pi
     closed = d ** -1.5 * (2 * PULSE_PEAK_G * PULSE_DURATION / np.pi) ** 2.5 * np.sin(x) ** 2.5
     assert result['hic15'] == pytest.approx(closed, rel=2e-2) and result['hic15'] < closed
-    assert result['hic36'] == pytest.approx(result['hic15'], rel=1e-12)  # d* = 0.67 T = 8.0 ms < 15 ms
+    # d* = 0.67 T = 8.0 ms < 15 ms: the window bound is not active.
+    assert result['hic36'] == pytest.approx(result['hic15'], rel=1e-12)
     assert result['bric'] == pytest.approx(np.abs(truth['omega']).max() / 56.45, rel=1e-12)
     assert result['peak_head_angular_acceleration_rad_s2'] == pytest.approx(
         np.abs(truth['alpha']).max(), rel=1e-12)
