@@ -347,7 +347,8 @@ def propagate(x0, t0, t_end, samples, method, order, p, pieces, points, breaks, 
                 h = h_dtm
                 target = t + h
         if use_rk4:
-            if rk4_step < h_cap:
+            # A step within rounding of the target ends on it (no sliver step after it).
+            if rk4_step * (1.0 + 1e-9) < h_cap:
                 h = rk4_step
                 target = t + h
             d0 = _rk4_step(x, t, h, p, pieces, points, Q, U, W, F, x_new)
@@ -368,7 +369,8 @@ def propagate(x0, t0, t_end, samples, method, order, p, pieces, points, breaks, 
                 x_new[3 + i] = uv
         ok = True
         for i in range(6):
-            if not math.isfinite(x_new[i]):
+            # The end derivative enters the RK4 step's Hermite output: it must be finite too.
+            if not math.isfinite(x_new[i]) or (use_rk4 and not math.isfinite(d1[i])):
                 ok = False
         if not ok:
             outcome = NON_FINITE

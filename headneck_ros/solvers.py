@@ -25,7 +25,7 @@ import enum
 from headneck_ros import dtm, model
 from headneck_ros.loads import ACTIVATION, channel_values, compile_loads
 import numpy as np
-from scipy.integrate import solve_ivp
+from scipy.integrate import DOP853
 
 JOINT_NAMES = ('neck_flexion', 'head_flexion', 'torso_translation')
 STATE_NAMES = ('xi', 'psi', 'chi', 'dxi', 'dpsi', 'dchi')
@@ -128,26 +128,34 @@ def _scipy(run, loads, t):
     x = np.array([*run.initial.position, *run.initial.velocity])
     edges = np.unique(np.concatenate([[t[0], t[-1]], compiled.breaks[
         (compiled.breaks > t[0]) & (compiled.breaks < t[-1])]]))
-    xs, steps = [], 0
+    xs, steps, nfev = [], 0, 0
     outcome = Outcome.SUCCESS
-    # Integrate between load breakpoints: the forcing is smooth only inside each piece.
+    # Integrate between load breakpoints: the forcing is smooth only inside each piece. The
+    # solver is stepped here (as solve_ivp does) so that steps and failures are counted.
     for i, (a, b) in enumerate(zip(edges[:-1], edges[1:])):
         last = i == edges.size - 2
-        mask = (t >= a) & ((t <= b) if last else (t < b))
-        sol = solve_ivp(model.rhs, (a, b), x, method='DOP853', rtol=tol, atol=tol,
-                        t_eval=t[mask], args=(p, compiled), dense_output=False)
-        steps += sol.t.size
-        if sol.status != 0 or not np.isfinite(sol.y).all():
-            outcome = Outcome.NON_FINITE
+        t_piece = t[(t >= a) & ((t <= b) if last else (t < b))]
+        solver = DOP853(lambda ti, xi: model.rhs(ti, xi, p, compiled), a, x, b, rtol=tol,
+                        atol=tol)
+        done = 0
+        while solver.status == 'running':
+            solver.step()
+            if solver.status == 'failed' or not np.isfinite(solver.y).all():
+                outcome = Outcome.NON_FINITE
+                break
+            steps += 1
+            upto = np.searchsorted(t_piece, solver.t, side='right')
+            if upto > done:
+                xs.append(solver.dense_output()(t_piece[done:upto]).T.reshape(-1, 6))
+                done = upto
+        nfev += solver.nfev
+        if outcome is not Outcome.SUCCESS:
             break
-        xs.append(sol.y.T)
-        end = solve_ivp(model.rhs, (a, b), x, method='DOP853', rtol=tol, atol=tol,
-                        args=(p, compiled)) if sol.t.size == 0 or sol.t[-1] != b else sol
-        x = end.y[:, -1]
-        steps += int(end.nfev) if end is not sol else int(sol.nfev)
+        x = solver.y
     x_out = np.concatenate(xs) if xs else np.empty((0, 6))
     du = np.array([model.rhs(ti, xi, p, compiled)[3:] for ti, xi in zip(t, x_out)])
-    return p, compiled, x_out, du.reshape(-1, 3), outcome, steps, 0, np.nan, np.nan, {}
+    return p, compiled, x_out, du.reshape(-1, 3), outcome, steps, 0, np.nan, np.nan, \
+        {'nfev': nfev}
 
 
 def solve(run, loads=(), t_end=1.0, rate=1000.0, times=None):
