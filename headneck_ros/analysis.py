@@ -84,6 +84,18 @@ def _gradient(values, t):
     return np.gradient(values, t, axis=0, edge_order=2)
 
 
+def _unique_stamps(data):
+    """Keep the first sample of each stamp (a message recorded twice), sorted input."""
+    if data is None or len(data) < 2 or np.all(np.diff(data.t) > 0.0):
+        return data
+    keep = np.concatenate(([True], np.diff(data.t) > 0.0))
+    fields = {name: getattr(data, name) for name in data.__dataclass_fields__}
+    for name, value in fields.items():
+        if isinstance(value, np.ndarray) and value.shape[:1] == keep.shape:
+            fields[name] = value[keep]
+    return type(data)(**fields)
+
+
 def _column(js, name, k):
     if name in js.names:
         return js.position[:, js.names.index(name)] if k == 0 else \
@@ -106,7 +118,7 @@ def series(bag):
         The quantities and, for the head kinematics, where each came from.
 
     """
-    js = bag.joint_states
+    js = _unique_stamps(bag.joint_states)
     t = js.t
     joints = ('neck_flexion', 'head_flexion', 'torso_translation')
     xi, psi, chi = (_column(js, name, 0) for name in joints)
@@ -122,15 +134,16 @@ def series(bag):
     else:
         xi_dot, psi_dot, chi_dot = (_gradient(v, t) for v in (xi, psi, chi))
         omega_js, omega_js_source = xi_dot + psi_dot, FROM_DIFFERENCES
-    if bag.head_twist is not None and len(bag.head_twist):
-        q['head_angular_velocity'] = (bag.head_twist.t, bag.head_twist.angular[:, 1])
+    twist, accel = _unique_stamps(bag.head_twist), _unique_stamps(bag.head_accel)
+    if twist is not None and len(twist):
+        q['head_angular_velocity'] = (twist.t, twist.angular[:, 1])
         out.sources['head_angular_velocity'] = f'{FROM_TOPIC} head_twist'
     else:
         q['head_angular_velocity'] = (t, omega_js)
         out.sources['head_angular_velocity'] = omega_js_source
 
-    if bag.head_accel is not None and len(bag.head_accel):
-        ta, acc = bag.head_accel.t, bag.head_accel
+    if accel is not None and len(accel):
+        ta, acc = accel.t, accel
         q['head_angular_acceleration'] = (ta, acc.angular[:, 1])
         q['head_accel_x'], q['head_accel_z'] = (ta, acc.linear[:, 0]), (ta, acc.linear[:, 2])
         q['head_accel_g'] = (ta, metrics.resultant(acc.linear) / metrics.G0)
@@ -184,9 +197,27 @@ def analyze(bag):
         head kinematics, sample counts, parameters and warnings.
 
     """
+    with np.errstate(all='ignore'):  # damaged samples may be inf/NaN: reported as null
+        return _clean(_analyze(bag))
+
+
+def _clean(value):
+    """Replace non-finite floats by None, recursively (JSON has no inf/NaN)."""
+    if isinstance(value, dict):
+        return {k: _clean(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_clean(v) for v in value]
+    if isinstance(value, (float, np.floating)):
+        return float(value) if np.isfinite(value) else None
+    if isinstance(value, np.integer):
+        return int(value)
+    return value
+
+
+def _analyze(bag):
     out = series(bag)
     q = out.quantities
-    t = bag.joint_states.t
+    t = q['xi'][0]
     ta, a_g = q['head_accel_g']
     hic15 = _hic(ta, a_g, metrics.HIC15_WINDOW)
     hic36 = _hic(ta, a_g, metrics.HIC36_WINDOW)
@@ -302,8 +333,9 @@ def csv_table(bag):
         ``(CSV_COLUMNS, data)``.
 
     """
-    js = bag.joint_states
-    q = series(bag).quantities
+    js = _unique_stamps(bag.joint_states)
+    with np.errstate(all='ignore'):
+        q = series(bag).quantities
     t = js.t
     columns = [t]
     for k in (0, 1, 2):
@@ -352,7 +384,8 @@ def plot(bags, labels, out):
     figure, axes = pyplot.subplots(3, 2, figsize=(11, 9), sharex=True)
     try:
         for bag, label in zip(bags, labels):
-            q = series(bag).quantities
+            with np.errstate(all='ignore'):
+                q = series(bag).quantities
             for ax, (name, title) in zip(axes.flat, PLOTS):
                 t, values = q[name]
                 ax.plot(t, values, label=label, linewidth=1.0)

@@ -77,11 +77,12 @@ def peak_abs(values):
     Returns
     -------
     float
-        ``max |values|``, or ``nan`` when there is no finite sample.
+        ``max |values|`` (``inf`` if a sample is infinite), or ``nan`` when every sample is
+        NaN.
 
     """
     arr = np.abs(np.asarray(values, dtype=float))
-    arr = arr[np.isfinite(arr)]
+    arr = arr[~np.isnan(arr)]
     return float(arr.max()) if arr.size else float('nan')
 
 
@@ -180,7 +181,7 @@ def bric(omega_y, critical=BRIC_CRITICAL_WY):
     Returns
     -------
     float
-        BrIC (dimensionless); ``nan`` without a finite sample.
+        BrIC (dimensionless); ``nan`` when every sample is NaN.
 
     """
     return peak_abs(omega_y) / critical

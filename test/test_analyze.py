@@ -179,3 +179,18 @@ def test_headneck_analyze_command(tmp_path):
     assert proc.returncode == 2 and 'Traceback' not in proc.stderr
     assert proc.stderr.strip() == f'headneck analyze: error: {tmp_path / "nope"}: no such file ' \
                                   'or directory'
+
+
+def test_duplicate_stamps_and_non_finite_values(tmp_path):
+    # A message recorded twice and a damaged (inf) sample: no warning noise, JSON stays valid.
+    msgs = [('/joint_states', bagio.joint_state(i * 1e-3, [0.1 * i, 0, 0], [1, 1, 0], [0, 0, 0]))
+            for i in range(20)]
+    msgs.insert(5, msgs[5])
+    msgs.append(('/joint_states', bagio.joint_state(0.05, [np.inf, 0, 0], [np.nan, 0, 0],
+                                                    [0, 0, 0])))
+    bagio.write_bag(tmp_path / 'dup', msgs)
+    out, err = io.StringIO(), io.StringIO()
+    with np.errstate(all='raise'):
+        assert analyze.run([str(tmp_path / 'dup')], as_json=True, stdout=out, stderr=err) == 0
+    run = json.loads(out.getvalue())['runs'][0]
+    assert run['samples'] == 21 and run['peak_abs_xi_rad'] is None

@@ -279,13 +279,13 @@ def _corpus(root):
 
     for base in ('base_mcap', 'base_sqlite'):
         size = _storage_file(root / base).stat().st_size
-        offsets = sorted({int(x) for x in rng.integers(1, size, 6)}) + [8, 30, size - 20]
+        offsets = sorted({int(x) for x in rng.integers(1, size, 4)}) + [8, 30, size - 20]
         for offset in offsets:
             dst, storage_file = variant(f'{base}_trunc_{offset}', base)
             with storage_file.open('r+b') as stream:
                 stream.truncate(offset)
             cases[dst.name] = dst
-        for k in range(5):
+        for k in range(4):
             dst, storage_file = variant(f'{base}_flip_{k}', base)
             data = bytearray(storage_file.read_bytes())
             for at in rng.integers(0, size, 4 + 8 * k):

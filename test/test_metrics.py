@@ -165,4 +165,5 @@ def test_bric_hand_computation():
 def test_peak_abs_and_resultant():
     assert metrics.peak_abs([1.0, -3.0, 2.0]) == 3.0
     assert np.isnan(metrics.peak_abs([np.nan]))
+    assert metrics.peak_abs([1.0, np.nan, -np.inf]) == np.inf
     np.testing.assert_allclose(metrics.resultant([[3.0, 4.0], [0.0, 0.0]]), [5.0, 0.0])
