@@ -864,26 +864,22 @@ def _scan_sqlite(path, sink):
             pass  # older bag versions have no metadata table
         if not ids:
             return
-        got = {tid: ([], []) for tid in ids}
-        marks = ','.join('?' * len(ids))
-        cursor = con.execute(f'SELECT topic_id, timestamp, data FROM messages '
-                             f'WHERE topic_id IN ({marks})', list(ids))
-        rows_read = 0
-        try:
-            while True:
-                chunk = cursor.fetchmany(20000)
-                if not chunk:
-                    break
-                for tid, timestamp, data in chunk:
-                    entry = got[tid]
-                    entry[0].append(timestamp)
-                    entry[1].append(data)
-                rows_read += len(chunk)
-        except sqlite3.Error as error:
-            sink.warnings.append(f'{path}: stopped after {rows_read} row(s) of the messages table '
-                                 f'({_one_line(error)})')
-        for tid, (log_times, payloads) in got.items():
-            sink.add_list(*ids[tid], log_times, payloads)
+        for tid, (name, msgtype) in ids.items():
+            log_times, payloads = [], []
+            cursor = con.execute('SELECT timestamp, data FROM messages WHERE topic_id = ?',
+                                 (tid,))
+            try:
+                while True:
+                    rows = cursor.fetchmany(50000)
+                    if not rows:
+                        break
+                    stamps, blobs = zip(*rows)
+                    log_times.extend(stamps)
+                    payloads.extend(blobs)
+            except sqlite3.Error as error:
+                sink.warnings.append(f'{path}: stopped after {len(payloads)} message(s) of '
+                                     f'{name} ({_one_line(error)})')
+            sink.add_list(name, msgtype, log_times, payloads)
     except sqlite3.Error as error:
         raise BagError(f'{path}: unreadable sqlite3 file ({_one_line(error)})') from None
     finally:
