@@ -614,12 +614,14 @@ class _McapScan:
 
     def run(self):
         with self.path.open('rb') as stream:
+            buf = stream.read(len(_MCAP_MAGIC))
+            if not buf:
+                raise BagError(f'{self.path}: empty file')
+            if buf != _MCAP_MAGIC:
+                raise BagError(f'{self.path}: not an MCAP file (bad magic)')
+            stream.seek(0)
             buf = stream.read()
         size = len(buf)
-        if size == 0:
-            raise BagError(f'{self.path}: empty file')
-        if not buf.startswith(_MCAP_MAGIC):
-            raise BagError(f'{self.path}: not an MCAP file (bad magic)')
         view = memoryview(buf)
         pos = len(_MCAP_MAGIC)
         clean = False
