@@ -663,7 +663,7 @@ class RecoveryReport:
         """Return the number of messages in the recovered bag."""
         return sum(self.counts.values())
 
-    def format(self):
+    def text(self):
         """
         Return the human-readable report.
 
@@ -677,12 +677,13 @@ class RecoveryReport:
         lines = [f'recovered {self.path}: {len(kept)} files, {self.message_count} messages '
                  f'({self.storage})']
         for rep in self.files:
-            text = f'  {rep.name}: {rep.status}, {rep.messages} messages'
-            if rep.source:
-                text += f' from {rep.source}'
-            if rep.detail:
-                text += f'; {rep.detail}'
-            lines.append(text)
+            if rep.status == 'ok':
+                lines.append(f'  {rep.name}: ok, {rep.messages} messages')
+            elif rep.status == 'recovered':
+                lines.append(f'  {rep.name}: recovered {rep.messages} messages from '
+                             f'{rep.source} ({rep.detail})')
+            else:
+                lines.append(f'  {rep.source}: lost, no complete message ({rep.detail})')
         lines.append('topics:')
         for topic in self.topics:
             lines.append(f'  {topic.name} ({topic.msgtype}): {self.counts.get(topic.name, 0)}')
@@ -894,13 +895,12 @@ def recover_bag(path):
                 shutil.rmtree(source.parent)
             rel_damaged = str(damaged.relative_to(folder))
             if not messages:
-                report.files.append(FileReport(final.name, 'lost', 0, rel, detail or
-                                               'no complete message; kept in ' + rel_damaged))
+                report.files.append(FileReport(final.name, 'lost', 0, rel,
+                                               f'{detail or "empty"}; kept as {rel_damaged}'))
                 continue
             info = _write_segment(folder, final, storage, found, messages, custom)
-            status = 'recovered'
-            report.files.append(FileReport(final.name, status, info.message_count, rel,
-                                           detail or 'closed cleanly'))
+            report.files.append(FileReport(final.name, 'recovered', info.message_count, rel,
+                                           f'{detail or "complete"}; kept as {rel_damaged}'))
         for topic in found:
             topics.setdefault(topic.name, topic)
         segments.append(info)
