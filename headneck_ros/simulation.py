@@ -49,11 +49,11 @@ class Simulation:
             # The scipy reference cannot step incrementally; the DTM kernel stands in for it.
             self.run = replace(self.run, solver=replace(self.run.solver, method='dtm'))
         self._p = model.kernel_parameters(self.run.model)
-        self._loads = list(loads)
-        self._compiled = None
         self.steps = 0
         self.fallbacks = 0
         self.reset()
+        # After reset(), which drops loads: the constructor's loads apply from t = 0.
+        self._loads = list(loads)
 
     def reset(self):
         """Return to the initial state at t = 0 and drop every load."""

@@ -165,9 +165,6 @@ def test_simulation_in_increments_equals_solve(method):
     forcing = loads.FourierForcing(1, 5.0, a=(0.1,), b=(0.2,))
     whole = solvers.solve(run, [impact, forcing], 0.2, 1000.0)
     sim = Simulation(run, [impact, forcing])
-    # The constructor's reset() clears loads; they are added as a node would add them.
-    sim.add_load(impact)
-    sim.add_load(forcing)
     rows = []
     for i in range(1, 201):
         part = sim.advance(i / 1000.0, [i / 1000.0])
@@ -193,6 +190,11 @@ def test_simulation_advance_with_uneven_increments():
         times = whole.t[(whole.t > a) & (whole.t <= b + 1e-12)]
         rows.append(sim.advance(b, times).x)
     np.testing.assert_allclose(np.concatenate(rows), whole.x[1:], rtol=0, atol=1e-11)
+    # reset() returns to the initial state without loads.
+    sim.reset()
+    assert sim.t == 0.0 and not sim.compiled().pieces.size
+    rest = sim.advance(0.1, [0.1])
+    np.testing.assert_array_equal(rest.x, 0.0)
 
 
 def test_scipy_method_reports_steps():
