@@ -20,7 +20,11 @@ starts only once a subscription is matched (the DDS matched event, not the graph
 reliable subscriber receives every message. Prints ``matched``, ``sent K`` every 250 messages
 and ``done N`` at the end, flushing each line.
 
-Usage: ``python pub_joint_states.py COUNT [RATE_HZ] [TOPIC]``.
+With ``--as-simulator`` the node is named ``simulator`` and declares the parameters
+:data:`SIMULATOR_PARAMS`, standing in for the simulator node whose run parameters the recorder
+stores.
+
+Usage: ``python pub_joint_states.py [--as-simulator] COUNT [RATE_HZ] [TOPIC]``.
 """
 
 import sys
@@ -34,15 +38,22 @@ from sensor_msgs.msg import JointState
 
 QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
                  reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
+SIMULATOR_PARAMS = {'model.head_mass': 4.0, 'model.stiffness': [30.0, 20.0, 1.0e4],
+                    'solver.method': 'dtm'}
 
 
 def main():
     """Publish COUNT messages at RATE_HZ on TOPIC once matched, then wait for the acks."""
-    count = int(sys.argv[1])
-    rate = float(sys.argv[2]) if len(sys.argv) > 2 else 1000.0
-    topic = sys.argv[3] if len(sys.argv) > 3 else 'joint_states'
+    argv = [a for a in sys.argv[1:] if a != '--as-simulator']
+    as_simulator = len(argv) < len(sys.argv) - 1
+    count = int(argv[0])
+    rate = float(argv[1]) if len(argv) > 1 else 1000.0
+    topic = argv[2] if len(argv) > 2 else 'joint_states'
     rclpy.init()
-    node = rclpy.create_node('pub_joint_states')
+    node = rclpy.create_node('simulator' if as_simulator else 'pub_joint_states')
+    if as_simulator:
+        for name, value in SIMULATOR_PARAMS.items():
+            node.declare_parameter(name, value)
     matched = []
     pub = node.create_publisher(
         JointState, topic, QOS,
@@ -63,9 +74,11 @@ def main():
     start = time.monotonic()
     for k in range(count):
         # Absolute schedule, so the mean rate is exact whatever one sleep overshoots.
+        # Spinning while waiting serves the parameter services of --as-simulator.
         delay = start + k / rate - time.monotonic()
-        if delay > 0:
-            time.sleep(delay)
+        while delay > 0:
+            rclpy.spin_once(node, timeout_sec=delay)
+            delay = start + k / rate - time.monotonic()
         msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(k * 1_000_000, 10**9)
         msg.position = [float(k), 0.0, 0.0]
         pub.publish(msg)
