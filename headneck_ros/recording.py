@@ -383,10 +383,13 @@ class _Segment:
         self.info = SegmentInfo(self.final.name)
         self.size = 0
         self.opened = time.monotonic()
-        for tid, topic in enumerate(topics):
+        for tid, topic in enumerate(list(topics)):
             self.add(tid, topic)
 
     def add(self, tid, topic):
+        # A topic registered while this segment opened is added by both paths; once is enough.
+        if tid in self.connections:
+            return
         self.connections[tid] = self.writer.add_connection(
             topic.name, topic.msgtype, msgdef=topic.msgdef, rihs01=topic.rihs01)
 
@@ -720,6 +723,8 @@ def _read_damaged_mcap(path):
     size = path.stat().st_size
     schemas, channels, topics, messages = {}, {}, {}, []
     with path.open('rb') as bio:
+        if not size:
+            return [], [], 0, 'empty file', size
         if bio.read(8) != _MCAP_MAGIC:
             return [], [], 0, 'not an MCAP file (bad magic)', size
         offset = 8
