@@ -120,7 +120,7 @@ def test_bad_writer_arguments_are_one_line_errors(tmp_path):
     writer.close(timeout=10)
 
 
-CRASH = '''
+CRASH = """
 import os, signal, sys
 sys.path.insert(0, {test_dir!r})
 from test_recover import joint_state
@@ -132,7 +132,7 @@ for k in range({count}):
 writer.flush(timeout=60)
 print(len(writer.segments), writer.written, flush=True)
 os.kill(os.getpid(), signal.SIGKILL)
-'''
+"""
 
 
 def test_recover_after_sigkill_keeps_closed_segments_and_flushed_chunks(tmp_path):
