@@ -32,6 +32,8 @@ from headneck_ros import cli
 from headneck_ros.errors import BagError
 from headneck_ros.recording import (jazzy_typestore, load_params, PARAMS_KEY, recover_bag,
                                     SegmentedBagWriter)
+from mcap.reader import make_reader
+from mcap_ros2.decoder import DecoderFactory
 import numpy as np
 import pytest
 from rosbags.highlevel import AnyReader
@@ -102,6 +104,18 @@ def test_segmented_round_trip(tmp_path, storage):
     assert yaml.safe_load(meta['custom_data'][PARAMS_KEY]) == params
     assert load_params(bag) == params
     assert not list(bag.glob('*.open'))
+
+
+def test_segments_open_in_the_independent_mcap_reader(tmp_path):
+    bag = tmp_path / 'run'
+    write_bag(bag, 2000)
+    seq = []
+    for name in metadata(bag)['relative_file_paths']:
+        with (bag / name).open('rb') as stream:
+            reader = make_reader(stream, decoder_factories=[DecoderFactory()])
+            seq += [int(msg.position[0]) for _, channel, _, msg in
+                    reader.iter_decoded_messages() if channel.topic == 'joint_states']
+    assert seq == list(range(2000))
 
 
 def test_bad_writer_arguments_are_one_line_errors(tmp_path):
