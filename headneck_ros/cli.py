@@ -42,21 +42,29 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f'{self.prog}: error: {message}\n')
 
 
-def build_parser():
+def build_parser(verb=None):
+    """
+    Return the parser; only the module of ``verb`` is imported, to keep start-up fast.
+
+    The other verbs get their help line, which is all ``headneck --help`` shows.
+    """
     parser = _Parser(
         prog='headneck', description='Head-neck impact dynamics (DTM), ROS 2 streaming and '
                                      'bag analysis.')
     sub = parser.add_subparsers(dest='verb', metavar='VERB', required=True)
-    for verb, text in VERBS.items():
-        module = importlib.import_module(f'headneck_ros.commands.{verb}')
-        verb_parser = sub.add_parser(verb, help=text, description=text)
-        module.add_arguments(verb_parser)
-        verb_parser.set_defaults(main=module.main)
+    for name, text in VERBS.items():
+        verb_parser = sub.add_parser(name, help=text, description=text)
+        if name == verb:
+            module = importlib.import_module(f'headneck_ros.commands.{name}')
+            module.add_arguments(verb_parser)
+            verb_parser.set_defaults(main=module.main)
     return parser
 
 
 def main(argv=None):
-    parser = build_parser()
+    argv = sys.argv[1:] if argv is None else list(argv)
+    verb = next((arg for arg in argv if not arg.startswith('-')), None)
+    parser = build_parser(verb)
     args = parser.parse_args(argv)
     try:
         return args.main(args)
