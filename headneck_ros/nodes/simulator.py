@@ -1,0 +1,762 @@
+# Copyright 2026 headneck_ros developers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+The ``simulator`` node: the head-neck model integrated on demand and streamed as joint states.
+
+Clock and output
+----------------
+Simulation time t starts at 0 and restarts at 0 after ``~/reset``. Every stamp is on the
+*simulation clock* s = epoch + t; epoch moves forward at each reset to the last stamp published,
+so ``/clock`` and all stamps are monotonic across resets. Output instants are
+t_k = k / publish_rate exactly, and their values are the DTM dense output at t_k (not
+wall-clock samples). A wall-clock timer ticks at publish_rate and integrates to the instants that
+are due: with ``real_time_factor`` r > 0 the instant due at wall time w is
+k = floor(r (w - w0) publish_rate); with r = 0 each tick computes up to 100 instants in one
+advance (as fast as possible, while the executor still serves inputs and services between
+ticks). Messages of the 1 kHz streams are encoded once as CDR templates and only their numbers
+are patched per instant (rclpy's Python-to-C message conversion costs more than the model).
+
+Input timing (``~/wrench`` and ``~/effort``)
+--------------------------------------------
+A sample with a non-zero stamp is a point (s, value) of a piecewise-linear signal, one *stream*
+per input and frame (and application point), zero before its first sample and after its last
+(headneck_ros.loads.SampledWrench / SampledEffort). Rules:
+
+1. The integrator never passes the newest sample of a stream whose value is non-zero: the signal
+   after it is still unknown, so the simulation *holds* there until the next sample arrives, or
+   until ``input_timeout`` (wall s) has passed since the last one, when the stream is closed
+   (the signal ends at its last sample). A burst therefore reaches the integrator with its
+   timing intact whatever the DDS latency, provided its *first* sample (value zero, for a pulse)
+   arrives before simulation time reaches it: load_input stamps pulses ``lead`` ahead.
+2. A sample stamped before the current simulation time by more than ``stamp_tolerance``
+   (default 0.1 ms) is rejected; one within the tolerance starts a stream at its stamp and only
+   its part after the current time acts (a timing error <= stamp_tolerance).
+3. A sample not after the previous one of its stream is rejected.
+4. Stamp zero means "now": the value holds from the current simulation time until the next
+   stamp-zero sample of the stream, for at most ``input_timeout`` of simulation time
+   (a zero-order hold, for ``ros2 topic pub`` by hand); a zero value ends it.
+
+``~/wrench`` is an external force (force.x, force.z, N) and moment (torque.y, N m) on the head.
+``header.frame_id`` is ``world`` (or empty) or ``head`` for the axes the force is expressed in,
+optionally followed by ``@d,r`` for the application point (m: d along the head axis from the
+head-neck joint, r perpendicular to it, forward positive); without it the wrench acts at the
+head COM. Out-of-plane components (force.y, torque.x, torque.z) are ignored.
+``~/effort`` (sensor_msgs/JointState) gives the generalized forcing F (N m, N m, N) by joint name;
+joints not named are zero in that sample.
+
+Bad input (NaN or inf, |force| > max_force, |moment| > max_moment, |effort| > max_effort,
+unknown joint names, unequal array lengths, unknown frames, stamps too old) is rejected with one
+warning naming the field and the reason, counted in ``diagnostics``, and changes nothing.
+
+Parameters
+----------
+The run parameters ``model.*``, ``initial.*``, ``solver.*`` of headneck_ros.params (they take
+effect at the next ``~/reset``), and:
+
+==================  =========  ==============================================================
+name                default    meaning
+==================  =========  ==============================================================
+publish_rate        1000.0     output instants per simulated second, Hz (read only)
+real_time_factor    1.0        simulated s per wall s; 0: as fast as possible
+publish_clock       false      publish /clock (rosgraph_msgs/Clock)
+activation          0.0        neck muscle activation 0..1, applied from the current time
+input_timeout       0.5        s: an open input stream closes after this long without samples
+stamp_tolerance     1e-4       s: how far in the past a sample stamp may be
+max_force           1e5        N, largest accepted |force| component of ~/wrench
+max_moment          1e4        N m, largest accepted |torque.y| of ~/wrench
+max_effort          1e4        N m or N, largest accepted |effort| of ~/effort
+executor            events     events (rclpy EventsExecutor) | single_threaded (read only)
+==================  =========  ==============================================================
+
+Services: ``~/reset`` (std_srvs/Trigger) returns to the initial state at t = 0 with the current
+parameters, dropping every load; ``~/pause`` (std_srvs/SetBool) stops (true) or resumes (false)
+the simulation clock.
+"""
+
+from dataclasses import dataclass
+import math
+import struct
+import sys
+import time
+
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from geometry_msgs.msg import AccelStamped, Point, TwistStamped, WrenchStamped
+from headneck_ros import loads as loads_mod
+from headneck_ros.errors import HeadneckError
+from headneck_ros.nodes import qos
+from headneck_ros.nodes.ros_params import node_descriptor, plain, run_defaults, run_descriptor
+from headneck_ros.params import from_flat
+from headneck_ros.simulation import Simulation
+from headneck_ros.solvers import JOINT_NAMES, Outcome
+import numpy as np
+from rcl_interfaces.msg import SetParametersResult
+import rclpy
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.experimental import EventsExecutor
+from rclpy.node import Node
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
+from std_srvs.srv import SetBool, Trigger
+from visualization_msgs.msg import Marker, MarkerArray
+
+FAST_BATCH = 100            # instants per tick at real_time_factor 0
+PACED_BATCH = 50            # most instants one tick publishes when catching up
+MAX_LAG = 0.25              # wall s behind schedule after which pacing restarts from now
+DIAGNOSTICS_PERIOD = 1.0    # wall s
+MARKER_PERIOD = 1.0 / 30.0  # wall s
+FRAMES = ('world', 'head')
+
+NODE_PARAMETERS = {
+    # name: (default, description, low, high, read_only)
+    'publish_rate': (1000.0, 'output instants per simulated second, Hz', 1.0, 1e5, True),
+    'real_time_factor': (1.0, 'simulated s per wall s; 0 = as fast as possible', 0.0, 1e3,
+                         False),
+    'publish_clock': (False, 'publish /clock (rosgraph_msgs/Clock) on the simulation clock',
+                      None, None, False),
+    'activation': (0.0, 'neck muscle activation 0..1, applied from the current time', 0.0,
+                   1.0, False),
+    'input_timeout': (0.5, 's: an open input stream closes after this long without samples',
+                      1e-3, 60.0, False),
+    'stamp_tolerance': (1e-4, 's: how far in the past an input sample stamp may be', 0.0, 1.0,
+                        False),
+    'max_force': (1e5, 'N: largest accepted |force| component on ~/wrench', 0.0, 1e9, False),
+    'max_moment': (1e4, 'N m: largest accepted |torque.y| on ~/wrench', 0.0, 1e9, False),
+    'max_effort': (1e4, 'N m or N: largest accepted |effort| on ~/effort', 0.0, 1e9, False),
+    'executor': ('events', 'events (rclpy EventsExecutor) or single_threaded', None, None,
+                 True),
+}
+
+USAGE = __doc__.split('Parameters\n----------', 1)[1].strip()
+
+
+class _Cdr:
+    """
+    Little-endian CDR encoder of one fixed-layout message (OMG CDR, XCDR1 as ROS 2 uses it).
+
+    Alignment is relative to the end of the 4-byte encapsulation header. :meth:`f64` and
+    :meth:`stamp` return the byte offset of their value, for ``struct.pack_into`` later.
+    """
+
+    def __init__(self):
+        self.buf = bytearray(b'\x00\x01\x00\x00')
+
+    def _align(self, n):
+        self.buf += bytes(-(len(self.buf) - 4) % n)
+
+    def u32(self, value):
+        self._align(4)
+        self.buf += struct.pack('<I', value)
+
+    def stamp(self):
+        self._align(4)
+        offset = len(self.buf)
+        self.buf += bytes(8)
+        return offset
+
+    def string(self, text):
+        data = text.encode() + b'\x00'
+        self.u32(len(data))
+        self.buf += data
+
+    def f64(self, count=1):
+        self._align(8)
+        offset = len(self.buf)
+        self.buf += bytes(8 * count)
+        return offset
+
+    def header(self, frame_id):
+        offset = self.stamp()
+        self.string(frame_id)
+        return offset
+
+
+def joint_state_template(names=JOINT_NAMES, frame_id='torso'):
+    """
+    Return (buffer, stamp offset, (position, velocity, effort) offsets) of a JointState.
+
+    Parameters
+    ----------
+    names : sequence of str
+        Joint names.
+    frame_id : str
+        header.frame_id.
+
+    Returns
+    -------
+    tuple
+        bytearray of the CDR message and the byte offsets of the fields to patch.
+
+    """
+    cdr = _Cdr()
+    stamp = cdr.header(frame_id)
+    cdr.u32(len(names))
+    for name in names:
+        cdr.string(name)
+    arrays = []
+    for _ in range(3):
+        cdr.u32(len(names))
+        arrays.append(cdr.f64(len(names)))
+    return cdr.buf, stamp, tuple(arrays)
+
+
+def vector6_template(frame_id='world'):
+    """
+    Return (buffer, stamp offset, offset of the 6 doubles) of a TwistStamped or AccelStamped.
+
+    Parameters
+    ----------
+    frame_id : str
+        header.frame_id.
+
+    Returns
+    -------
+    tuple
+        bytearray and the offsets of the stamp and of linear.x (then y, z, angular x, y, z).
+
+    """
+    cdr = _Cdr()
+    stamp = cdr.header(frame_id)
+    return cdr.buf, stamp, cdr.f64(6)
+
+
+def clock_template():
+    """Return (buffer, stamp offset) of a rosgraph_msgs/Clock."""
+    cdr = _Cdr()
+    return cdr.buf, cdr.stamp()
+
+
+@dataclass(frozen=True)
+class ActivationStep:
+    """
+    A change of muscle activation by ``delta`` from ``start`` on (a load in the loads.py sense).
+
+    Sums of steps give the piecewise-constant activation the ``activation`` parameter sets; unlike
+    loads.Activation a step may be negative.
+    """
+
+    delta: float
+    start: float
+
+    def pieces(self):
+        """Return [(channel, piece)] of the step."""
+        return [(loads_mod.ACTIVATION, (self.start, math.inf, loads_mod.POLY, self.delta, 0.0,
+                                        0.0, 0.0))]
+
+
+class Rejected(Exception):
+    """An input sample failed validation: ``kind`` is the diagnostics counter it adds to."""
+
+    def __init__(self, kind, field, reason):
+        super().__init__(f'{field}: {reason}')
+        self.kind = kind
+
+
+class _Stream:
+    """Samples of one input signal not yet handed to the simulation, and its hold state."""
+
+    def __init__(self, make):
+        self.make = make        # (times, values) -> load
+        self.times = []
+        self.values = []
+        self.arrival = 0.0      # wall time of the newest sample
+
+    @property
+    def open(self):
+        """True when the newest sample is non-zero: the signal after it is not yet known."""
+        return bool(self.values) and any(v != 0.0 for v in self.values[-1])
+
+    def flush(self, sim):
+        """Give the samples since the last flush to ``sim`` as one load; keep the newest."""
+        if len(self.times) >= 2:
+            if any(v != 0.0 for row in self.values for v in row):
+                sim.add_load(self.make(tuple(self.times), tuple(self.values)))
+            self.times = self.times[-1:]
+            self.values = self.values[-1:]
+
+
+def _parse_frame(frame_id):
+    """Return (frame, point or None) of a ~/wrench header.frame_id, or raise Rejected."""
+    frame, _, point = frame_id.partition('@')
+    frame = frame or 'world'
+    if frame not in FRAMES:
+        raise Rejected('frame', 'header.frame_id',
+                       f'{frame_id!r} is unknown: expected world or head, optionally @d,r')
+    if not point:
+        return frame, None
+    try:
+        d, r = (float(v) for v in point.split(','))
+    except ValueError:
+        raise Rejected('frame', 'header.frame_id',
+                       f'{frame_id!r}: the point after @ must be d,r in m') from None
+    if not (math.isfinite(d) and math.isfinite(r)):
+        raise Rejected('non_finite', 'header.frame_id', f'{frame_id!r}: point is not finite')
+    return frame, (d, r)
+
+
+class Simulator(Node):
+    """Integrate the head-neck model and stream its state (see the module docstring)."""
+
+    REJECT_KINDS = ('non_finite', 'limit', 'joint_name', 'length', 'frame', 'stamp')
+
+    def __init__(self):
+        super().__init__('simulator')
+        self._flat = {}
+        for name, default in run_defaults().items():
+            value = self.declare_parameter(name, default, run_descriptor(name)).value
+            self._flat[name] = plain(value)
+        self.cfg = {}
+        for name, (default, text, low, high, read_only) in NODE_PARAMETERS.items():
+            descriptor = node_descriptor(name, text, low, high, read_only)
+            self.cfg[name] = self.declare_parameter(name, default, descriptor).value
+        if self.cfg['executor'] not in ('events', 'single_threaded'):
+            raise HeadneckError(f'executor={self.cfg["executor"]!r}: expected events or '
+                                'single_threaded')
+        self.run = from_flat(self._flat)
+        self._pending = self.run
+        self.add_on_set_parameters_callback(self._validate)
+        self.add_post_set_parameters_callback(self._apply)
+
+        self.rate = float(self.cfg['publish_rate'])
+        self.epoch_ns = 0
+        self.rejected = {kind: 0 for kind in self.REJECT_KINDS}
+        self.holds = 0
+        self.timeouts = 0
+        self.lag_resets = 0
+        self.published = 0
+        self.paused = False
+        self.failed = None
+        self._new_sim()
+
+        self._pub_joint = self.create_publisher(JointState, 'joint_states', qos.STREAM)
+        self._pub_twist = self.create_publisher(TwistStamped, 'head_twist', qos.STREAM)
+        self._pub_accel = self.create_publisher(AccelStamped, 'head_accel', qos.STREAM)
+        self._pub_clock = self.create_publisher(Clock, '/clock', qos.CLOCK)
+        self._pub_diag = self.create_publisher(DiagnosticArray, 'diagnostics', qos.DIAGNOSTICS)
+        self._pub_markers = self.create_publisher(MarkerArray, 'head_neck_markers', qos.MARKERS)
+        self._js, self._js_stamp, self._js_arrays = joint_state_template()
+        self._tw, self._tw_stamp, self._tw_data = vector6_template()
+        self._ac, self._ac_stamp, self._ac_data = vector6_template()
+        self._ck, self._ck_stamp = clock_template()
+
+        self.create_subscription(WrenchStamped, '~/wrench', self._on_wrench, qos.INPUT_SAMPLES)
+        self.create_subscription(JointState, '~/effort', self._on_effort, qos.INPUT_SAMPLES)
+        self.create_service(Trigger, '~/reset', self._on_reset)
+        self.create_service(SetBool, '~/pause', self._on_pause)
+        self._diag_mark = (time.monotonic(), 0, 0, 0)
+        self.create_timer(1.0 / self.rate, self._tick)
+        self.create_timer(DIAGNOSTICS_PERIOD, self._publish_diagnostics)
+        self.create_timer(MARKER_PERIOD, self._publish_markers)
+        self.get_logger().info(
+            f'simulating at {self.rate:g} Hz, real_time_factor {self.cfg["real_time_factor"]:g}, '
+            f'solver {self.run.solver.method}')
+
+    # -- state -------------------------------------------------------------------------------
+
+    def _new_sim(self):
+        """Start a simulation at t = 0 from the current run parameters."""
+        self.sim = Simulation(self.run)
+        self.k = 0
+        self.streams = {}
+        self.now_holds = {}
+        self.level = 0.0
+        self._fallback_logged = False
+        self.failed = None
+        self._last_row = (np.array([*self.run.initial.position]), self.epoch_ns)
+        self._set_activation(float(self.cfg['activation']))
+        self._rebase()
+
+    def _rebase(self):
+        """Restart wall-clock pacing from the current instant."""
+        self._w0 = time.monotonic()
+        self._k0 = self.k
+
+    def _set_activation(self, level):
+        if level != self.level:
+            self.sim.add_load(ActivationStep(level - self.level, self.sim.t))
+            self.level = level
+
+    def stamp_ns(self, k):
+        """Return the simulation-clock stamp (ns) of output instant k."""
+        return self.epoch_ns + round(k * 1e9 / self.rate)
+
+    # -- parameters --------------------------------------------------------------------------
+
+    def _validate(self, parameters):
+        changes = {}
+        for param in parameters:
+            if param.name in self._flat:
+                changes[param.name] = plain(param.value)
+            elif param.name == 'publish_clock' and not isinstance(param.value, bool):
+                return SetParametersResult(successful=False, reason='publish_clock: a bool')
+        if changes:
+            try:
+                from_flat({**self._flat, **changes})
+            except HeadneckError as error:
+                return SetParametersResult(successful=False, reason=str(error))
+        return SetParametersResult(successful=True)
+
+    def _apply(self, parameters):
+        run_changed = False
+        for param in parameters:
+            if param.name in self._flat:
+                self._flat[param.name] = plain(param.value)
+                run_changed = True
+            elif param.name in self.cfg:
+                self.cfg[param.name] = param.value
+                if param.name == 'real_time_factor':
+                    self._rebase()
+                elif param.name == 'activation':
+                    self._set_activation(float(param.value))
+        if run_changed:
+            self._pending = from_flat(self._flat)
+            self.get_logger().info('run parameters changed: they take effect at ~/reset')
+
+    # -- services ----------------------------------------------------------------------------
+
+    def _on_reset(self, request, response):
+        self.epoch_ns = self.stamp_ns(self.k)
+        self.run = self._pending
+        self._new_sim()
+        response.success = True
+        response.message = f'reset to t = 0 at stamp {self.epoch_ns * 1e-9:.6f} s'
+        self.get_logger().info(response.message)
+        return response
+
+    def _on_pause(self, request, response):
+        if not request.data:
+            self._rebase()
+        self.paused = bool(request.data)
+        response.success = True
+        response.message = f'{"paused" if self.paused else "running"} at t = {self.sim.t:.6f} s'
+        return response
+
+    # -- inputs ------------------------------------------------------------------------------
+
+    def _reject(self, error):
+        self.rejected[error.kind] += 1
+        self.get_logger().warning(f'rejected input: {error}')
+
+    def _stamp_time(self, stamp):
+        """Return the simulation time of a header stamp, None for stamp zero."""
+        ns = stamp.sec * 1_000_000_000 + stamp.nanosec
+        if ns == 0:
+            return None
+        return (ns - self.epoch_ns) * 1e-9
+
+    def _on_wrench(self, msg):
+        try:
+            f, m = msg.wrench.force, msg.wrench.torque
+            for field, value in (('force.x', f.x), ('force.y', f.y), ('force.z', f.z),
+                                 ('torque.x', m.x), ('torque.y', m.y), ('torque.z', m.z)):
+                if not math.isfinite(value):
+                    raise Rejected('non_finite', f'wrench.{field}', f'{value} is not finite')
+            for field, value, limit in (('force.x', f.x, 'max_force'),
+                                        ('force.z', f.z, 'max_force'),
+                                        ('torque.y', m.y, 'max_moment')):
+                if abs(value) > self.cfg[limit]:
+                    raise Rejected('limit', f'wrench.{field}',
+                                   f'|{value:g}| exceeds {limit}={self.cfg[limit]:g}')
+            frame, point = _parse_frame(msg.header.frame_id)
+            self._add_sample(('wrench', frame, point), msg.header.stamp, (f.x, f.z, m.y),
+                             lambda t, v: loads_mod.SampledWrench(t, v, point, frame))
+        except Rejected as error:
+            self._reject(error)
+
+    def _on_effort(self, msg):
+        try:
+            names, effort = list(msg.name), list(msg.effort)
+            if len(effort) != len(names):
+                raise Rejected('length', 'effort', f'{len(effort)} values for {len(names)} names')
+            for field in ('position', 'velocity'):
+                size = len(getattr(msg, field))
+                if size not in (0, len(names)):
+                    raise Rejected('length', field, f'{size} values for {len(names)} names')
+            values = [0.0, 0.0, 0.0]
+            for name, value in zip(names, effort):
+                if name not in JOINT_NAMES:
+                    raise Rejected('joint_name', 'name',
+                                   f'{name!r} is not one of {", ".join(JOINT_NAMES)}')
+                if names.count(name) > 1:
+                    raise Rejected('joint_name', 'name', f'{name!r} appears twice')
+                if not math.isfinite(value):
+                    raise Rejected('non_finite', f'effort[{name}]', f'{value} is not finite')
+                if abs(value) > self.cfg['max_effort']:
+                    raise Rejected('limit', f'effort[{name}]',
+                                   f'|{value:g}| exceeds max_effort={self.cfg["max_effort"]:g}')
+                values[JOINT_NAMES.index(name)] = float(value)
+            for field in ('position', 'velocity'):
+                if not all(math.isfinite(v) for v in getattr(msg, field)):
+                    raise Rejected('non_finite', field, 'contains NaN or inf')
+            self._add_sample(('effort',), msg.header.stamp, tuple(values),
+                             loads_mod.SampledEffort)
+        except Rejected as error:
+            self._reject(error)
+
+    def _add_sample(self, key, stamp, value, make):
+        t = self._stamp_time(stamp)
+        if t is None:
+            self._add_now(key, value, make)
+            return
+        now = self.sim.t
+        tolerance = self.cfg['stamp_tolerance']
+        if t < now - tolerance:
+            raise Rejected('stamp', 'header.stamp',
+                           f'{now - t:.6f} s in the past (stamp_tolerance {tolerance:g} s)')
+        stream = self.streams.get(key)
+        if stream is not None and stream.times and t <= stream.times[-1]:
+            raise Rejected('stamp', 'header.stamp',
+                           f'not after the previous sample of this input ({t:.6f} <= '
+                           f'{stream.times[-1]:.6f} s)')
+        if stream is None or (stream.times and stream.times[-1] < now):
+            # The previous sample is behind the integrator: this one starts a new signal.
+            if stream is not None:
+                stream.flush(self.sim)
+            stream = self.streams[key] = _Stream(make)
+        stream.times.append(t)
+        stream.values.append(value)
+        stream.arrival = time.monotonic()
+
+    def _add_now(self, key, value, make):
+        """Zero-order hold from the current time (rule 4 of the module docstring)."""
+        start = self.sim.t
+        previous = self.now_holds.pop(key, None)
+        if previous is not None and previous[1] > start:
+            old, end = previous
+            self.sim.add_load(make((start, end), (tuple(-v for v in old),) * 2))
+        if any(v != 0.0 for v in value):
+            end = start + self.cfg['input_timeout']
+            self.sim.add_load(make((start, end), (value, value)))
+            self.now_holds[key] = (value, end)
+
+    def _horizon(self):
+        """Flush every stream and return the time the integrator may not pass (rule 1)."""
+        horizon = math.inf
+        wall = time.monotonic()
+        for key in list(self.streams):
+            stream = self.streams[key]
+            stream.flush(self.sim)
+            if not stream.open:
+                continue
+            if wall - stream.arrival > self.cfg['input_timeout']:
+                self.timeouts += 1
+                self.get_logger().warning(
+                    f'input {"/".join(str(k) for k in key if k)} closed: no sample for '
+                    f'{self.cfg["input_timeout"]:g} s after a non-zero one')
+                del self.streams[key]
+            else:
+                horizon = min(horizon, stream.times[-1])
+        return horizon
+
+    # -- integration and output --------------------------------------------------------------
+
+    def _due(self):
+        """Return the newest output index the wall clock asks for."""
+        factor = self.cfg['real_time_factor']
+        if factor <= 0.0:
+            return self.k + FAST_BATCH
+        due = self._k0 + int((time.monotonic() - self._w0) * factor * self.rate)
+        if due - self.k > MAX_LAG * factor * self.rate:
+            self.lag_resets += 1
+            self._w0 = time.monotonic()
+            self._k0 = due = self.k + PACED_BATCH
+        return min(due, self.k + PACED_BATCH)
+
+    def _tick(self):
+        if self.paused or self.failed:
+            return
+        due = self._due()
+        horizon = self._horizon()
+        if due <= self.k:
+            return
+        t_target = min(due / self.rate, horizon)
+        if t_target <= self.sim.t:
+            self.holds += 1
+            return
+        last = int(math.floor(t_target * self.rate + 1e-9))
+        last = min(last, due)
+        ks = np.arange(self.k + 1, last + 1)
+        times = ks / self.rate
+        result = self.sim.advance(t_target, times)
+        if self.sim.fallbacks and not self._fallback_logged:
+            self._fallback_logged = True
+            self.get_logger().warning(
+                f'DTM fell back to RK4 at t = {self.sim.t:.6f} s: a step estimate below '
+                f'solver.min_step={self.run.solver.min_step:g} s or non-finite Taylor '
+                'coefficients (counted in diagnostics; logged once)')
+        if result.outcome is not Outcome.SUCCESS:
+            self.failed = f'{result.outcome.name} at t = {self.sim.t:.6f} s'
+            self.get_logger().error(f'integration stopped: {self.failed}; call ~/reset')
+        self._publish(ks[:result.t.size], result)
+
+    def _publish(self, ks, result):
+        if ks.size == 0:
+            return
+        x, effort, kin = result.x, result.effort, result.kinematics
+        rows = np.column_stack([x, effort, kin['head_vx'], kin['head_vz'], kin['head_omega'],
+                                kin['head_ax'], kin['head_az'], kin['head_alpha']])
+        good = np.isfinite(rows).all(axis=1)
+        pack = struct.pack_into
+        js, tw, ac, ck = self._js, self._tw, self._ac, self._ck
+        pos, vel, eff = self._js_arrays
+        clock = self.cfg['publish_clock']
+        for k, row, ok in zip(ks.tolist(), rows.tolist(), good.tolist()):
+            if not ok:
+                # Never publish a non-finite value; the outcome check above stops the run.
+                self.failed = self.failed or f'non-finite output at t = {k / self.rate:.6f} s'
+                break
+            ns = self.stamp_ns(k)
+            sec, nsec = divmod(ns, 1_000_000_000)
+            pack('<iI', js, self._js_stamp, sec, nsec)
+            pack('<3d', js, pos, *row[0:3])
+            pack('<3d', js, vel, *row[3:6])
+            pack('<3d', js, eff, *row[6:9])
+            pack('<iI', tw, self._tw_stamp, sec, nsec)
+            pack('<6d', tw, self._tw_data, row[9], 0.0, row[10], 0.0, row[11], 0.0)
+            pack('<iI', ac, self._ac_stamp, sec, nsec)
+            pack('<6d', ac, self._ac_data, row[12], 0.0, row[13], 0.0, row[14], 0.0)
+            self._pub_joint.publish(bytes(js))
+            self._pub_twist.publish(bytes(tw))
+            self._pub_accel.publish(bytes(ac))
+            if clock:
+                pack('<iI', ck, self._ck_stamp, sec, nsec)
+                self._pub_clock.publish(bytes(ck))
+            self.k = k
+            self.published += 1
+            self._last_row = (row[0:3], ns)
+
+    def _publish_diagnostics(self):
+        wall = time.monotonic()
+        mark_wall, mark_pub, mark_steps, mark_fb = self._diag_mark
+        span = max(wall - mark_wall, 1e-9)
+        rate = (self.published - mark_pub) / span
+        fallbacks = self.sim.fallbacks - mark_fb
+        self._diag_mark = (wall, self.published, self.sim.steps, self.sim.fallbacks)
+        status = DiagnosticStatus(name='simulator: integration', hardware_id='headneck_ros')
+        if self.failed:
+            status.level, status.message = DiagnosticStatus.ERROR, self.failed
+        elif fallbacks or sum(self.rejected.values()):
+            status.level = DiagnosticStatus.WARN
+            status.message = 'RK4 fallbacks or rejected inputs (see values)'
+        else:
+            status.level, status.message = DiagnosticStatus.OK, 'paused' if self.paused else 'ok'
+        values = {
+            'sim_time': f'{self.sim.t:.6f}', 'stamp': f'{self.stamp_ns(self.k) * 1e-9:.6f}',
+            'paused': str(self.paused).lower(), 'publish_rate_hz': f'{rate:.1f}',
+            'real_time_factor': f'{self.cfg["real_time_factor"]:g}',
+            'instants_published': str(self.published), 'dtm_steps': str(self.sim.steps),
+            'rk4_fallbacks': str(self.sim.fallbacks), 'holds': str(self.holds),
+            'input_timeouts': str(self.timeouts), 'lag_resets': str(self.lag_resets),
+            'rejected': str(sum(self.rejected.values())),
+        }
+        values.update({f'rejected_{kind}': str(n) for kind, n in self.rejected.items()})
+        status.values = [KeyValue(key=k, value=v) for k, v in values.items()]
+        msg = DiagnosticArray(status=[status])
+        sec, nsec = divmod(self.stamp_ns(self.k), 1_000_000_000)
+        msg.header.stamp.sec, msg.header.stamp.nanosec = sec, nsec
+        self._pub_diag.publish(msg)
+
+    def _publish_markers(self):
+        """The linkage for RViz: torso joint, head-neck joint, head COM (DESIGN.md section 1)."""
+        q, ns = self._last_row
+        xi, psi, chi = q
+        m = self.run.model
+        _, h, _ = m.head_with_load()
+        ex, ez = math.cos(m.torso_axis_angle), math.sin(m.torso_axis_angle)
+        base = (chi * ex, chi * ez)
+        joint = (base[0] + m.neck_length * math.sin(xi), base[1] + m.neck_length * math.cos(xi))
+        head = (joint[0] + h * math.sin(xi + psi), joint[1] + h * math.cos(xi + psi))
+        sec, nsec = divmod(ns, 1_000_000_000)
+        line = Marker(type=Marker.LINE_STRIP, action=Marker.ADD, id=0, ns='headneck')
+        line.points = [Point(x=p[0], z=p[1]) for p in (base, joint, head)]
+        line.scale.x = 0.02
+        line.color.r, line.color.g, line.color.b, line.color.a = 0.2, 0.6, 1.0, 1.0
+        sphere = Marker(type=Marker.SPHERE, action=Marker.ADD, id=1, ns='headneck')
+        sphere.pose.position = Point(x=head[0], z=head[1])
+        sphere.pose.orientation.w = 1.0
+        sphere.scale.x = sphere.scale.y = sphere.scale.z = 0.18
+        sphere.color.r, sphere.color.g, sphere.color.b, sphere.color.a = 1.0, 0.8, 0.6, 0.9
+        for marker in (line, sphere):
+            marker.header.frame_id = 'world'
+            marker.header.stamp.sec, marker.header.stamp.nanosec = sec, nsec
+            marker.pose.orientation.w = 1.0
+        self._pub_markers.publish(MarkerArray(markers=[line, sphere]))
+
+
+def wants_help(argv):
+    """Return True when the arguments before ``--ros-args`` ask for help."""
+    user = argv[:argv.index('--ros-args')] if '--ros-args' in argv else argv
+    return '-h' in user or '--help' in user
+
+
+def spin(node_class, name, usage, args=None):
+    """
+    Run one node: ``--help`` prints ``usage`` without starting ROS; errors are one line.
+
+    Parameters
+    ----------
+    node_class : type
+        The Node subclass; its ``cfg['executor']`` picks the executor if present.
+    name : str
+        Executable name for messages.
+    usage : str
+        Text printed by ``--help``.
+    args : list of str, optional
+        Command-line arguments (default sys.argv[1:]).
+
+    Returns
+    -------
+    int
+        Exit code: 0, or 2 on a bad parameter.
+
+    """
+    argv = sys.argv[1:] if args is None else list(args)
+    if wants_help(argv):
+        print(f'usage: {name} [--ros-args --params-file FILE -p NAME:=VALUE ...]\n\n{usage}')
+        return 0
+    rclpy.init(args=[name, *argv])
+    node = None
+    try:
+        try:
+            node = node_class()
+        except (HeadneckError, rclpy.exceptions.ParameterException) as error:
+            print(f'{name}: error: {error}', file=sys.stderr)
+            return 2
+        kind = getattr(node, 'cfg', {}).get('executor', 'events')
+        executor = EventsExecutor() if kind == 'events' else SingleThreadedExecutor()
+        executor.add_node(node)
+        # EventsExecutor.spin() busy-waits (a full core) and ignores its timers in this rclpy
+        # build; spin_once with a timeout sleeps between events, and shutdown wakes it.
+        while rclpy.ok():
+            executor.spin_once(timeout_sec=0.5)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except rclpy.exceptions.RCLError:
+        # A callback that ran while SIGINT/SIGTERM was shutting the context down.
+        if rclpy.ok():
+            raise
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+def main(args=None):
+    """Run the simulator node until SIGINT or SIGTERM."""
+    return spin(Simulator, 'simulator', USAGE, args)
+
+
+if __name__ == '__main__':
+    sys.exit(main())
