@@ -34,11 +34,12 @@ A sample with a non-zero stamp is a point (s, value) of a piecewise-linear signa
 per input and frame (and application point), zero before its first sample and after its last
 (headneck_ros.loads.SampledWrench / SampledEffort). Rules:
 
-1. The integrator never passes the newest sample of a stream whose value is non-zero: the signal
-   after it is still unknown, so the simulation *holds* there until the next sample arrives, or
-   until ``input_timeout`` (wall s) has passed since the last one, when the stream is closed
-   (the signal ends at its last sample). A burst therefore reaches the integrator with its
-   timing intact whatever the DDS latency, provided its *first* sample (value zero, for a pulse)
+1. The integrator never passes the newest sample of an *open* stream: the signal after it is
+   still unknown, so the simulation *holds* there until the next sample arrives, or until
+   ``input_timeout`` (wall s) has passed since the newest one, when the stream is closed (the
+   signal ends at its newest sample). A stream is open unless its newest sample is zero and an
+   earlier one was not (a pulse has ended). A burst therefore reaches the integrator with its
+   timing intact whatever the DDS latency between its samples, provided its *first* sample
    arrives before simulation time reaches it: load_input stamps pulses ``lead`` ahead.
 2. A sample stamped before the current simulation time by more than ``stamp_tolerance``
    (default 0.1 ms) is rejected; one within the tolerance starts a stream at its stamp and only
@@ -271,11 +272,21 @@ class _Stream:
         self.times = []
         self.values = []
         self.arrival = 0.0      # wall time of the newest sample
+        self.seen_nonzero = False
+
+    def append(self, t, value):
+        """Add a sample (already validated)."""
+        if self.values and not self.open:
+            self.seen_nonzero = False   # the previous pulse has ended: a new one begins
+        self.times.append(t)
+        self.values.append(value)
+        self.arrival = time.monotonic()
+        self.seen_nonzero = self.seen_nonzero or any(v != 0.0 for v in value)
 
     @property
     def open(self):
-        """True when the newest sample is non-zero: the signal after it is not yet known."""
-        return bool(self.values) and any(v != 0.0 for v in self.values[-1])
+        """False once a zero sample follows a non-zero one: the signal is known to end."""
+        return any(v != 0.0 for v in self.values[-1]) or not self.seen_nonzero
 
     def flush(self, sim):
         """Give the samples since the last flush to ``sim`` as one load; keep the newest."""
@@ -524,9 +535,7 @@ class Simulator(Node):
             if stream is not None:
                 stream.flush(self.sim)
             stream = self.streams[key] = _Stream(make)
-        stream.times.append(t)
-        stream.values.append(value)
-        stream.arrival = time.monotonic()
+        stream.append(t, value)
 
     def _add_now(self, key, value, make):
         """Zero-order hold from the current time (rule 4 of the module docstring)."""
@@ -553,7 +562,7 @@ class Simulator(Node):
                 self.timeouts += 1
                 self.get_logger().warning(
                     f'input {"/".join(str(k) for k in key if k)} closed: no sample for '
-                    f'{self.cfg["input_timeout"]:g} s after a non-zero one')
+                    f'{self.cfg["input_timeout"]:g} s while open')
                 del self.streams[key]
             else:
                 horizon = min(horizon, stream.times[-1])
