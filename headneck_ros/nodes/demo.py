@@ -152,9 +152,10 @@ def run_demo(t_end=1.0, output=None, logs=None, out=sys.stdout):
     t_end : float
         Simulated s to follow after the impact start (> 0).
     output : str, optional
-        CSV path for the followed joint states (stamp_s, xi, psi, chi, dxi, dpsi, dchi).
+        Folder (created) for ``joint_states.csv`` (the followed joint states: stamp_s, xi,
+        psi, chi, dxi, dpsi, dchi) and the node logs ``<name>.log``; None: nothing written.
     logs : str, optional
-        Folder for the node logs (default: discarded).
+        Folder for the node logs (default: ``output``; both None: discarded).
     out : file
         Where the report goes.
 
@@ -166,6 +167,12 @@ def run_demo(t_end=1.0, output=None, logs=None, out=sys.stdout):
     """
     if not t_end > 0 or not math.isfinite(t_end):
         raise HeadneckError(f't_end={t_end} must be a finite number > 0 s')
+    if output:
+        try:
+            os.makedirs(output, exist_ok=True)
+        except OSError as error:
+            raise HeadneckError(f'cannot create {output}: {error.strerror}') from None
+    logs = logs or output
     domain = demo_domain()
     began = time.monotonic()
     procs = _start(domain, logs)
@@ -207,11 +214,12 @@ def run_demo(t_end=1.0, output=None, logs=None, out=sys.stdout):
     print(f'peak head angular acceleration: {peak["alpha"]:.1f} rad/s^2 at '
           f'{peak["alpha_t"]:.4f} s', file=out)
     if output:
-        with open(output, 'w', newline='') as stream:
+        path = os.path.join(output, 'joint_states.csv')
+        with open(path, 'w', newline='') as stream:
             writer = csv.writer(stream)
             writer.writerow(['stamp_s', 'xi', 'psi', 'chi', 'dxi', 'dpsi', 'dchi'])
             writer.writerows([(row[0] / NS, *row[1:]) for row in joints])
-        print(f'wrote {output}', file=out)
+        print(f'wrote {path}', file=out)
     bad = {name: code for name, code in codes.items() if code != 0}
     print(f'processes ended: {", ".join(f"{n} {c}" for n, c in codes.items())}; '
           f'{time.monotonic() - began:.1f} s', file=out)
