@@ -210,12 +210,28 @@ def from_flat(flat, base=None):
         raise ParameterError('parameters', flat, str(error)) from None
 
 
-def _flatten(tree, prefix=''):
+def flatten(tree, prefix=''):
+    """
+    Turn a nested parameter dict into a flat one with dotted names.
+
+    Parameters
+    ----------
+    tree : dict
+        Nested dict such as ``{'model': {'head_mass': 4.0}}``.
+    prefix : str
+        Name prefix of the level.
+
+    Returns
+    -------
+    dict
+        ``{'model.head_mass': 4.0}``.
+
+    """
     flat = {}
     for key, value in tree.items():
         name = f'{prefix}{key}'
         if isinstance(value, dict):
-            flat.update(_flatten(value, name + '.'))
+            flat.update(flatten(value, name + '.'))
         else:
             flat[name] = value
     return flat
@@ -237,7 +253,7 @@ def load_file(path, node='simulator', base=None):
         raise HeadneckError(f'parameter file {path} is not valid YAML: '
                             f'{str(error).splitlines()[0]}') from None
     try:
-        flat = _flatten(tree[node]['ros__parameters'])
+        flat = flatten(tree[node]['ros__parameters'])
     except (KeyError, TypeError):
         raise HeadneckError(f'parameter file {path} has no "{node}: ros__parameters:" '
                             'section') from None
