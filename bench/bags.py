@@ -13,13 +13,13 @@
 # limitations under the License.
 
 """
-Benchmark: write a bag of 10^6 JointState messages with rosbags, decode it with bagio.
+Benchmark: write a bag of 10^6 JointState messages with rosbags, decode it with headneck_ros.bag.
 
 Writing: one JointState is serialised once with the Jazzy typestore; for each message the
 stamp (sec, nanosec at bytes 4..12) and the three positions are patched into a copy of those
 CDR bytes with ``struct.pack_into`` (the layout is fixed: same names, same frame_id), and the
 bytes go to ``rosbags.rosbag2.Writer.write`` (MCAP, version 9). The rate includes patching and
-the writer's work. Decoding: :func:`headneck_ros.bagio.read_bag` on the bag folder (file read,
+the writer's work. Decoding: :func:`headneck_ros.bag.read_bag` on the bag folder (file read,
 MCAP record walk, numpy decode, sort check), verified against the values written; the
 median of ``--repeat`` runs is reported. A per-message rosbags baseline is printed too.
 
@@ -34,22 +34,23 @@ import sys
 import tempfile
 import time
 
-from headneck_ros import bagio
+from headneck_ros.bag import JOINT_STATE, joint_state, read_bag, serialize, typestore
+from headneck_ros.bag.cdr import joint_state_layout
 import numpy as np
 from rosbags.rosbag2 import StoragePlugin, Writer
 
 
 def write(path, count, storage):
-    store = bagio.typestore()
-    template = bytearray(bagio.serialize(bagio.joint_state(
+    store = typestore()
+    template = bytearray(serialize(joint_state(
         0.0, [0.0] * 3, [0.5] * 3, [-1.0] * 3)))
-    position_offset = bagio._joint_state_layout(bytes(template))[0][0][0]
+    position_offset = joint_state_layout(bytes(template))[0][0][0]
     plugin = {'mcap': StoragePlugin.MCAP, 'sqlite3': StoragePlugin.SQLITE3}[storage]
     stamp = struct.Struct('<iI')
     triple = struct.Struct('<ddd')
     start = time.perf_counter()
     with Writer(path, version=9, storage_plugin=plugin) as writer:
-        conn = writer.add_connection('/joint_states', bagio.JOINT_STATE, typestore=store)
+        conn = writer.add_connection('/joint_states', JOINT_STATE, typestore=store)
         for i in range(count):
             ns = i * 1_000_000  # 1 kHz
             stamp.pack_into(template, 4, ns // 1_000_000_000, ns % 1_000_000_000)
@@ -62,7 +63,7 @@ def write(path, count, storage):
 def baseline(path, count):
     """Print the rate of rosbags' Reader plus per-message deserialize_cdr, for comparison."""
     from rosbags.rosbag2 import Reader
-    store = bagio.typestore()
+    store = typestore()
     start = time.perf_counter()
     n = 0
     with Reader(path) as reader:
@@ -96,7 +97,7 @@ def main(argv=None):
         times = []
         for k in range(args.repeat):
             start = time.perf_counter()
-            bag = bagio.read_bag(path)
+            bag = read_bag(path)
             times.append(time.perf_counter() - start)
             print(f'decode run {k + 1}: {times[-1]:.3f} s ({args.count / times[-1]:,.0f} msg/s)')
         baseline(path, args.baseline)

@@ -109,8 +109,8 @@ def series(bag):
 
     Parameters
     ----------
-    bag : headneck_ros.bagio.Bag
-        What :func:`headneck_ros.bagio.read_bag` returned.
+    bag : headneck_ros.bag.Bag
+        What :func:`headneck_ros.bag.read_bag` returned.
 
     Returns
     -------
@@ -187,8 +187,8 @@ def analyze(bag):
 
     Parameters
     ----------
-    bag : headneck_ros.bagio.Bag
-        What :func:`headneck_ros.bagio.read_bag` returned.
+    bag : headneck_ros.bag.Bag
+        What :func:`headneck_ros.bag.read_bag` returned.
 
     Returns
     -------
@@ -324,8 +324,8 @@ def csv_table(bag):
 
     Parameters
     ----------
-    bag : headneck_ros.bagio.Bag
-        What :func:`headneck_ros.bagio.read_bag` returned.
+    bag : headneck_ros.bag.Bag
+        What :func:`headneck_ros.bag.read_bag` returned.
 
     Returns
     -------
@@ -369,7 +369,7 @@ def plot(bags, labels, out):
 
     Parameters
     ----------
-    bags : list of headneck_ros.bagio.Bag
+    bags : list of headneck_ros.bag.Bag
         The runs.
     labels : list of str
         Legend label of each run.

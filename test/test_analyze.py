@@ -13,7 +13,7 @@
 # limitations under the License.
 
 """
-Tests of ``headneck analyze``: a bag written with bagio.write_bag analysed end to end.
+Tests of ``headneck analyze``: a bag written with headneck_ros.bag.write_bag analysed end to end.
 
 Two runs with known motion: one carrying head_twist / head_accel (a half-sine head acceleration
 pulse, so HIC is known in closed form) and one with joint_states only, whose head kinematics the
@@ -26,7 +26,8 @@ import os
 import subprocess
 import sys
 
-from headneck_ros import analysis, bagio, metrics
+from headneck_ros import analysis, metrics
+from headneck_ros.bag import accel_stamped, joint_state, read_bag, twist_stamped, write_bag
 from headneck_ros.commands import analyze
 import numpy as np
 import pytest
@@ -51,12 +52,12 @@ def _pulse_run(path, storage='mcap'):
     alpha = np.gradient(omega, t)
     msgs = []
     for i in range(t.size):
-        msgs.append(('/joint_states', bagio.joint_state(
+        msgs.append(('/joint_states', joint_state(
             t[i], [xi[i], psi[i], chi[i]], [xi_d[i], psi_d[i], chi_d[i]], tau[i])))
-        msgs.append(('/head_twist', bagio.twist_stamped(t[i], [0, 0, 0], [0, omega[i], 0])))
-        msgs.append(('/head_accel', bagio.accel_stamped(t[i], [ax[i], 0, az[i]],
+        msgs.append(('/head_twist', twist_stamped(t[i], [0, 0, 0], [0, omega[i], 0])))
+        msgs.append(('/head_accel', accel_stamped(t[i], [ax[i], 0, az[i]],
                                                         [0, alpha[i], 0])))
-    bagio.write_bag(path, msgs, storage, params={'model.head_mass': 4.0})
+    write_bag(path, msgs, storage, params={'model.head_mass': 4.0})
     return {'t': t, 'xi': xi, 'psi': psi, 'chi': chi, 'a_g': a_g, 'omega': omega,
             'alpha': alpha, 'tau': tau}
 
@@ -70,8 +71,8 @@ def _joint_only_run(path, geometry):
     psi, psi_d, psi_dd = 0.2 * np.sin(2 * w * t), 0.4 * w * np.cos(2 * w * t), \
         -0.8 * w * w * np.sin(2 * w * t)
     chi, chi_d, chi_dd = 0.5 * t ** 2, t, np.ones_like(t)
-    bagio.write_bag(path, (
-        ('joint_states', bagio.joint_state(t[i], [xi[i], psi[i], chi[i]],
+    write_bag(path, (
+        ('joint_states', joint_state(t[i], [xi[i], psi[i], chi[i]],
                                            [xi_d[i], psi_d[i], chi_d[i]], [1.0, -2.0, 0.0]))
         for i in range(t.size)), params={'model.neck_length': length,
                                          'model.head_com_offset': h,
@@ -89,7 +90,7 @@ def _joint_only_run(path, geometry):
 @pytest.mark.parametrize('storage', ['mcap', 'sqlite3'])
 def test_analysis_of_topic_run(tmp_path, storage):
     truth = _pulse_run(tmp_path / 'run', storage)
-    result = analysis.analyze(bagio.read_bag(tmp_path / 'run'))
+    result = analysis.analyze(read_bag(tmp_path / 'run'))
     assert result['samples'] == 201 and result['storage'] == storage
     assert result['peak_abs_xi_rad'] == pytest.approx(np.abs(truth['xi']).max(), rel=1e-12)
     assert result['peak_abs_psi_rad'] == pytest.approx(np.abs(truth['psi']).max(), rel=1e-12)
@@ -122,7 +123,7 @@ def test_analysis_of_topic_run(tmp_path, storage):
 def test_analysis_by_finite_differences(tmp_path):
     geometry = (0.12, 0.07, 0.2)
     truth = _joint_only_run(tmp_path / 'run', geometry)
-    bag = bagio.read_bag(tmp_path / 'run')
+    bag = read_bag(tmp_path / 'run')
     assert bag.head_twist is None and bag.head_accel is None
     result = analysis.analyze(bag)
     assert result['sources'] == {'head_angular_velocity': analysis.FROM_VELOCITY,
@@ -183,12 +184,12 @@ def test_headneck_analyze_command(tmp_path):
 
 def test_duplicate_stamps_and_non_finite_values(tmp_path):
     # A message recorded twice and a damaged (inf) sample: no warning noise, JSON stays valid.
-    msgs = [('/joint_states', bagio.joint_state(i * 1e-3, [0.1 * i, 0, 0], [1, 1, 0], [0, 0, 0]))
+    msgs = [('/joint_states', joint_state(i * 1e-3, [0.1 * i, 0, 0], [1, 1, 0], [0, 0, 0]))
             for i in range(20)]
     msgs.insert(5, msgs[5])
-    msgs.append(('/joint_states', bagio.joint_state(0.05, [np.inf, 0, 0], [np.nan, 0, 0],
+    msgs.append(('/joint_states', joint_state(0.05, [np.inf, 0, 0], [np.nan, 0, 0],
                                                     [0, 0, 0])))
-    bagio.write_bag(tmp_path / 'dup', msgs)
+    write_bag(tmp_path / 'dup', msgs)
     out, err = io.StringIO(), io.StringIO()
     with np.errstate(all='raise'):
         assert analyze.run([str(tmp_path / 'dup')], as_json=True, stdout=out, stderr=err) == 0

@@ -27,7 +27,9 @@ import shutil
 import subprocess
 import sys
 
-from headneck_ros import bagio
+from headneck_ros.bag import (accel_stamped, decode_joint_states, JOINT_NAMES, JOINT_STATE,
+                              joint_state, params_from_yaml, RawMessage, read_bag, read_raw,
+                              serialize, twist_stamped, typestore, write_bag)
 from headneck_ros.errors import BagError
 import numpy as np
 import pytest
@@ -44,17 +46,17 @@ def _run_series(n, seed=0):
 
 def _messages(t, pos, vel, eff, extra=True):
     for i in range(t.size):
-        yield '/joint_states', bagio.joint_state(t[i], pos[i], vel[i], eff[i])
+        yield '/joint_states', joint_state(t[i], pos[i], vel[i], eff[i])
         if extra:
-            yield '/head_twist', bagio.twist_stamped(t[i], [vel[i, 0], 0.0, vel[i, 2]],
+            yield '/head_twist', twist_stamped(t[i], [vel[i, 0], 0.0, vel[i, 2]],
                                                      [0.0, vel[i, 0] + vel[i, 1], 0.0])
-            yield '/head_accel', bagio.accel_stamped(t[i], [eff[i, 0], 0.0, eff[i, 2]],
+            yield '/head_accel', accel_stamped(t[i], [eff[i, 0], 0.0, eff[i, 2]],
                                                      [0.0, eff[i, 1], 0.0])
 
 
 def _write(path, n=500, storage='mcap', extra=True, params=PARAMS, seed=0):
     t, pos, vel, eff = _run_series(n, seed)
-    bagio.write_bag(path, _messages(t, pos, vel, eff, extra), storage, params=params)
+    write_bag(path, _messages(t, pos, vel, eff, extra), storage, params=params)
     return t, pos, vel, eff
 
 
@@ -68,10 +70,10 @@ def test_round_trip(tmp_path, storage):
     t, pos, vel, eff = _write(path, n=700, storage=storage)
     # The bag folder, its metadata.yaml and the bare storage file all read the same.
     for target in (path, path / 'metadata.yaml', _storage_file(path)):
-        bag = bagio.read_bag(target)
+        bag = read_bag(target)
         js = bag.joint_states
         assert bag.storage == storage and bag.warnings == []
-        assert js.names == bagio.JOINT_NAMES
+        assert js.names == JOINT_NAMES
         np.testing.assert_allclose(js.t, t, rtol=0, atol=1e-9)
         np.testing.assert_array_equal(js.position, pos)
         np.testing.assert_array_equal(js.velocity, vel)
@@ -87,7 +89,7 @@ def test_round_trip(tmp_path, storage):
         assert reader.message_count == 2100
         conn = next(c for c in reader.connections if c.topic == '/joint_states')
         _, _, raw = next(reader.messages(connections=[conn]))
-        msg = bagio.typestore().deserialize_cdr(raw, conn.msgtype)
+        msg = typestore().deserialize_cdr(raw, conn.msgtype)
         np.testing.assert_array_equal(msg.position, pos[0])
 
 
@@ -101,7 +103,7 @@ def test_several_segments_listed_in_metadata(tmp_path):
         t, pos, vel, eff = _run_series(300, seed=i)
         t = t + 0.3 * i
         sub = tmp_path / f'seg{i}'
-        bagio.write_bag(sub, _messages(t, pos, vel, eff), params=PARAMS)
+        write_bag(sub, _messages(t, pos, vel, eff), params=PARAMS)
         shutil.move(str(_storage_file(sub)), folder / f'bag_{i}.mcap')
         infos.append(yaml.safe_load((sub / 'metadata.yaml').read_text()))
         parts.append((t, pos))
@@ -114,7 +116,7 @@ def test_several_segments_listed_in_metadata(tmp_path):
     for topic in info['topics_with_message_count']:
         topic['message_count'] = 900
     (folder / 'metadata.yaml').write_text(yaml.safe_dump(meta))
-    bag = bagio.read_bag(folder)
+    bag = read_bag(folder)
     assert len(bag.files) == 3 and bag.warnings == []
     np.testing.assert_allclose(bag.joint_states.t, np.concatenate([p[0] for p in parts]),
                                atol=1e-9, rtol=0)
@@ -123,7 +125,7 @@ def test_several_segments_listed_in_metadata(tmp_path):
     assert bag.params == PARAMS
     # Without metadata.yaml the segments are still read, in natural order, with a warning.
     (folder / 'metadata.yaml').unlink()
-    bag = bagio.read_bag(folder)
+    bag = read_bag(folder)
     assert len(bag.joint_states) == 900 and bag.params == PARAMS
     assert any('no metadata.yaml' in w for w in bag.warnings)
 
@@ -132,13 +134,13 @@ def test_fast_decoder_matches_rosbags_on_mixed_layouts(tmp_path):
     # Layouts that break the fixed-layout assumption: other frame_id length, names in another
     # order, a renamed joint of the same length, missing velocity, big-endian CDR. Each must
     # decode to what the rosbags deserializer gives.
-    store = bagio.typestore()
+    store = typestore()
     rng = np.random.default_rng(3)
     msgs = []
     for i in range(400):
         q, v, e = rng.normal(size=(3, 3))
         kind = i % 6
-        names = bagio.JOINT_NAMES
+        names = JOINT_NAMES
         frame = 'torso'
         if kind == 1:
             frame = 'torso_link'
@@ -146,32 +148,32 @@ def test_fast_decoder_matches_rosbags_on_mixed_layouts(tmp_path):
             names = ('head_flexion', 'torso_translation', 'neck_flexion')
         if kind == 3:
             v = []
-        msg = bagio.joint_state(0.001 * i, q, v, e, names=names, frame_id=frame)
+        msg = joint_state(0.001 * i, q, v, e, names=names, frame_id=frame)
         if kind == 4:
-            data = bytes(store.serialize_cdr(msg, bagio.JOINT_STATE, little_endian=False))
+            data = bytes(store.serialize_cdr(msg, JOINT_STATE, little_endian=False))
         else:
-            data = bagio.serialize(msg)
-        msgs.append(bagio.RawMessage('/joint_states', bagio.JOINT_STATE, i * 1000, data))
-    bagio.write_bag(tmp_path / 'mixed', msgs)
-    js = bagio.read_bag(tmp_path / 'mixed').joint_states
-    assert len(js) == 400 and js.names == bagio.JOINT_NAMES
+            data = serialize(msg)
+        msgs.append(RawMessage('/joint_states', JOINT_STATE, i * 1000, data))
+    write_bag(tmp_path / 'mixed', msgs)
+    js = read_bag(tmp_path / 'mixed').joint_states
+    assert len(js) == 400 and js.names == JOINT_NAMES
     for i, raw in enumerate(msgs):
-        ref = store.deserialize_cdr(raw.data, bagio.JOINT_STATE)
+        ref = store.deserialize_cdr(raw.data, JOINT_STATE)
         for k, values in enumerate((ref.position, ref.velocity, ref.effort)):
             got = (js.position, js.velocity, js.effort)[k][i]
             expect = np.full(3, np.nan)
             for j, name in enumerate(ref.name):
                 if j < len(values):
-                    expect[bagio.JOINT_NAMES.index(name)] = values[j]
+                    expect[JOINT_NAMES.index(name)] = values[j]
             np.testing.assert_array_equal(got, expect)
         assert js.t[i] == pytest.approx(ref.header.stamp.sec + ref.header.stamp.nanosec * 1e-9)
 
 
 def test_damaged_payload_is_skipped_with_a_warning():
-    good = bagio.serialize(bagio.joint_state(1.0, [1, 2, 3], [4, 5, 6], [7, 8, 9]))
+    good = serialize(joint_state(1.0, [1, 2, 3], [4, 5, 6], [7, 8, 9]))
     bad = good[:40] + b'\xff\xff\xff\x7f' + good[44:]  # a name length far past the message
     warnings = []
-    js = bagio.decode_joint_states([(np.array([1, 2, 3]), [good, bad, good[:-8]])], warnings)
+    js = decode_joint_states([(np.array([1, 2, 3]), [good, bad, good[:-8]])], warnings)
     assert len(js) == 1 and np.array_equal(js.position[0], [1, 2, 3])
     assert warnings and 'could not be decoded' in warnings[0]
 
@@ -195,7 +197,7 @@ def test_read_by_independent_mcap_readers(tmp_path):
     got = list(read_ros2_messages(str(path), topics=['/joint_states']))
     assert len(got) == 300
     for i, m in enumerate(got):
-        assert list(m.name) == list(bagio.JOINT_NAMES)
+        assert list(m.name) == list(JOINT_NAMES)
         np.testing.assert_array_equal(m.position, pos[i])
         np.testing.assert_array_equal(m.effort, eff[i])
         stamp = m.header.stamp
@@ -210,7 +212,7 @@ def test_truncated_mcap_returns_the_readable_part(tmp_path):
     size = path.stat().st_size
     with path.open('r+b') as stream:
         stream.truncate(size // 2)
-    bag = bagio.read_bag(tmp_path / 'run')
+    bag = read_bag(tmp_path / 'run')
     n = len(bag.joint_states)
     assert 0 < n < 6000
     np.testing.assert_array_equal(bag.joint_states.position, pos[:n])
@@ -220,16 +222,16 @@ def test_truncated_mcap_returns_the_readable_part(tmp_path):
 
 def test_read_raw_for_recovery(tmp_path):
     _write(tmp_path / 'run', n=50)
-    raw = bagio.read_raw(tmp_path / 'run')
+    raw = read_raw(tmp_path / 'run')
     assert len(raw.messages) == 150
-    assert raw.topics['/joint_states'] == bagio.JOINT_STATE
-    assert bagio.params_from_yaml(raw.params_text) == PARAMS
+    assert raw.topics['/joint_states'] == JOINT_STATE
+    assert params_from_yaml(raw.params_text) == PARAMS
     # Rewriting the raw messages gives the same bag content.
-    bagio.write_bag(tmp_path / 'copy', raw.messages, params=bagio.params_from_yaml(
+    write_bag(tmp_path / 'copy', raw.messages, params=params_from_yaml(
         raw.params_text))
-    a, b = bagio.read_bag(tmp_path / 'run'), bagio.read_bag(tmp_path / 'copy')
+    a, b = read_bag(tmp_path / 'run'), read_bag(tmp_path / 'copy')
     np.testing.assert_array_equal(a.joint_states.position, b.joint_states.position)
-    assert [m.data for m in bagio.read_raw(tmp_path / 'copy', topics=['joint_states']).messages] \
+    assert [m.data for m in read_raw(tmp_path / 'copy', topics=['joint_states']).messages] \
         == [m.data for m in raw.messages if m.topic == '/joint_states']
 
 
@@ -239,8 +241,7 @@ def test_bag_errors_name_the_file(tmp_path):
     (tmp_path / 'text.mcap').write_text('hello')
     (tmp_path / 'notes.txt').write_text('hello')
     _write(tmp_path / 'twist_only', n=10, extra=False, params=None)
-    bagio.write_bag(tmp_path / 'no_js', [('/head_twist', bagio.twist_stamped(0.0, [0] * 3,
-                                                                             [0] * 3))])
+    write_bag(tmp_path / 'no_js', [('/head_twist', twist_stamped(0.0, [0] * 3, [0] * 3))])
     cases = {
         tmp_path / 'missing': 'no such file',
         tmp_path / 'empty_dir': 'not a rosbag2 bag',
@@ -251,14 +252,14 @@ def test_bag_errors_name_the_file(tmp_path):
     }
     for path, problem in cases.items():
         with pytest.raises(BagError) as info:
-            bagio.read_bag(path)
+            read_bag(path)
         message = str(info.value)
         assert str(path) in message and problem in message and '\n' not in message
-    assert bagio.read_bag(tmp_path / 'twist_only').params is None
+    assert read_bag(tmp_path / 'twist_only').params is None
     with pytest.raises(BagError, match='exists'):
-        bagio.write_bag(tmp_path / 'no_js', [])
+        write_bag(tmp_path / 'no_js', [])
     with pytest.raises(BagError, match='unknown storage'):
-        bagio.write_bag(tmp_path / 'x', [], storage='rosbag1')
+        write_bag(tmp_path / 'x', [], storage='rosbag1')
 
 
 # --------------------------------------------------------------------------------------------

@@ -29,7 +29,7 @@ import subprocess
 import sys
 import time
 
-from headneck_ros.recording import load_params, PARAMS_KEY
+from headneck_ros.bag import load_params, PARAMS_KEY
 import pytest
 from rosbags.highlevel import AnyReader
 from rosbags.rosbag2 import Reader

@@ -29,9 +29,8 @@ import subprocess
 import sys
 
 from headneck_ros import cli
+from headneck_ros.bag import load_params, PARAMS_KEY, recover_bag, SegmentedBagWriter, typestore
 from headneck_ros.errors import BagError
-from headneck_ros.recording import (jazzy_typestore, load_params, PARAMS_KEY, recover_bag,
-                                    SegmentedBagWriter)
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 import numpy as np
@@ -46,7 +45,7 @@ HERE = Path(__file__).resolve().parent
 
 def joint_state(k, width=3):
     """Return the CDR bytes of a JointState numbered ``k`` (position[0] = k)."""
-    store = jazzy_typestore()
+    store = typestore()
     types = store.types
     header = types['std_msgs/msg/Header'](
         stamp=types['builtin_interfaces/msg/Time'](sec=0, nanosec=0), frame_id='torso')
@@ -59,7 +58,7 @@ def joint_state(k, width=3):
 
 def sequence(bag):
     """Return position[0] of the joint_states messages, in bag order."""
-    with AnyReader([bag], default_typestore=jazzy_typestore()) as reader:
+    with AnyReader([bag], default_typestore=typestore()) as reader:
         conns = [c for c in reader.connections if c.topic == 'joint_states']
         return [int(reader.deserialize(raw, JS).position[0])
                 for _, _, raw in reader.messages(connections=conns)]
@@ -76,8 +75,8 @@ def write_bag(path, count, storage='mcap', segment_size=50_000, params=None):
         if k == count // 2:
             fid = writer.add_topic('load_input/activation', 'std_msgs/msg/Float64')
         if k > count // 2 and k % 100 == 0:
-            writer.write(fid, 10**18 + k * 10**6, bytes(jazzy_typestore().serialize_cdr(
-                jazzy_typestore().types['std_msgs/msg/Float64'](data=0.5),
+            writer.write(fid, 10**18 + k * 10**6, bytes(typestore().serialize_cdr(
+                typestore().types['std_msgs/msg/Float64'](data=0.5),
                 'std_msgs/msg/Float64')))
     writer.close(timeout=60)
     return writer
@@ -138,7 +137,7 @@ CRASH = """
 import os, signal, sys
 sys.path.insert(0, {test_dir!r})
 from test_recover import joint_state
-from headneck_ros.recording import SegmentedBagWriter
+from headneck_ros.bag import SegmentedBagWriter
 writer = SegmentedBagWriter({bag!r}, segment_size=3 * 2**20, segment_duration=1000.0)
 tid = writer.add_topic('joint_states', 'sensor_msgs/msg/JointState')
 for k in range({count}):

@@ -16,7 +16,7 @@
 ``headneck analyze BAG [BAG ...]``: head-injury metrics of recorded runs.
 
 Each bag (a rosbag2 folder, its metadata.yaml, or one .mcap / .db3 file) is read with
-:func:`headneck_ros.bagio.read_bag` and analysed with :func:`headneck_ros.analysis.analyze`.
+:func:`headneck_ros.bag.read_bag` and analysed with :func:`headneck_ros.analysis.analyze`.
 Output is a table with one column per run, or with ``--json`` one JSON document
 ``{"runs": [...], "errors": [...]}`` on stdout. ``--plot OUT.png`` overlays the runs' time
 histories, one subplot per quantity. ``--csv OUT`` writes the decoded series of one bag to OUT;
@@ -32,7 +32,8 @@ import json
 from pathlib import Path
 import sys
 
-from headneck_ros import analysis, bagio
+from headneck_ros import analysis
+from headneck_ros.bag import read_bag
 from headneck_ros.errors import BagError, HeadneckError
 import numpy as np
 
@@ -109,7 +110,7 @@ def run(bags, as_json=False, plot=None, csv=None, stdout=None, stderr=None):
     read, results, errors = [], [], []
     for path in bags:
         try:
-            bag = bagio.read_bag(path)
+            bag = read_bag(path)
         except BagError as error:
             errors.append(str(error))
             print(f'headneck analyze: error: {error}', file=stderr)

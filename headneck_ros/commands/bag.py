@@ -15,7 +15,7 @@
 """
 ``headneck bag recover PATH``: rebuild a readable bag from a killed recording.
 
-Wraps :func:`headneck_ros.recording.recover_bag`: the closed segment files are kept, the open
+Wraps :func:`headneck_ros.bag.recover_bag`: the closed segment files are kept, the open
 or damaged MCAP files are read up to the first damaged record and rewritten (originals kept
 under ``PATH/damaged/``), and ``metadata.yaml`` is regenerated. Prints the files, the messages
 per topic and where each damaged file stopped. Errors are one line and exit code 2.
@@ -23,7 +23,7 @@ per topic and where each damaged file stopped. Errors are one line and exit code
 
 import sys
 
-from headneck_ros import recording
+from headneck_ros.bag import recover_bag
 
 
 def add_arguments(parser):
@@ -60,7 +60,7 @@ def recover(path, stdout=None):
         0 on success; errors raise :class:`headneck_ros.errors.BagError`.
 
     """
-    report = recording.recover_bag(path)
+    report = recover_bag(path)
     print(report.text(), file=stdout or sys.stdout)
     return 0
 

@@ -15,7 +15,7 @@
 """
 The ``recorder`` node: records topics into a segmented rosbag2 bag.
 
-Thin glue over :class:`headneck_ros.recording.SegmentedBagWriter`: raw subscriptions (the CDR
+Thin glue over :class:`headneck_ros.bag.SegmentedBagWriter`: raw subscriptions (the CDR
 bytes as received) hand each message with its receive time (system clock, ns) to the writer's
 queue; the writer thread does the file work. A topic of the list is subscribed as soon as the
 graph shows a publisher of it (polled at 10 Hz), with the type the graph reports. The run
@@ -49,7 +49,8 @@ import importlib
 import sys
 import time
 
-from headneck_ros import recording
+from headneck_ros.bag import (DEFAULT_SEGMENT_DURATION, DEFAULT_SEGMENT_SIZE,
+                              SegmentedBagWriter)
 from headneck_ros.errors import BagError
 from rcl_interfaces.msg import ParameterDescriptor, ParameterEvent, ParameterType
 import rclpy
@@ -103,12 +104,11 @@ class Recorder(Node):
         output = self._declare('output', '', 'bag folder to create (empty: headneck_<time>)')
         storage = self._declare('storage', 'mcap', 'storage plugin: mcap or sqlite3')
         topics = self._declare('topics', list(DEFAULT_TOPICS), 'topic names to record')
-        duration = self._declare('segment_duration', recording.DEFAULT_SEGMENT_DURATION,
+        duration = self._declare('segment_duration', DEFAULT_SEGMENT_DURATION,
                                  'segment file duration, s (> 0)')
-        size = self._declare('segment_size', recording.DEFAULT_SEGMENT_SIZE,
+        size = self._declare('segment_size', DEFAULT_SEGMENT_SIZE,
                              'segment file size, bytes of message data (> 0)')
-        self.bag = recording.SegmentedBagWriter(output or f'headneck_{stamp}', storage,
-                                                duration, size)
+        self.bag = SegmentedBagWriter(output or f'headneck_{stamp}', storage, duration, size)
         self._wanted = {self.resolve_topic_name(t) for t in topics}
         self._subscriptions_by_topic = {}
         self._params_client = AsyncParameterClient(self, PARAMS_NODE)
