@@ -22,7 +22,8 @@ p99 <= 1.5 ms) and simulator CPU over the window from /proc (target <= 35 % of a
 Phase 2: real_time_factor 0 with /clock; the faster-than-real-time factor is the simulation
 stamp advance over wall time between the simulator's diagnostics (target >= 20).
 
-Usage: ``.venv/bin/python bench/streaming.py [--duration 60] [--executors events,single_threaded]``.
+Usage: ``.venv/bin/python bench/streaming.py [--duration 60]
+[--executors events,single_threaded]``.
 Last line: ``ticks=<fraction> p99_ms=<x> cpu=<pct> ftrt=<x>`` for the first executor.
 """
 

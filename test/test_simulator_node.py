@@ -33,8 +33,8 @@ from headneck_ros.solvers import JOINT_NAMES, solve
 import numpy as np
 import pytest
 from rclpy.serialization import deserialize_message
-from rosgraph_msgs.msg import Clock
 from ros_helpers import domain_id, Follower, NodeProcess, stamp_ns
+from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_srvs.srv import SetBool, Trigger
 
@@ -125,7 +125,7 @@ def test_joint_states_names_rate_and_stamps(graph):
     follower, _ = graph
     subs = [follower.subscribe(msg_type, topic, profile) for msg_type, topic, profile in (
         (TwistStamped, 'head_twist', qos.STREAM), (AccelStamped, 'head_accel', qos.STREAM),
-        (Clock, '/clock', qos.CLOCK))]
+        (Clock, '/clock', qos.STREAM))]  # deep: this Python follower may lag
     time.sleep(1.0)  # let the subscriptions match
     follower.take('joint_states')
     start = _latest_ns(follower)
@@ -187,7 +187,12 @@ def test_impact_over_topic_equals_core_solver(graph):
 def test_slow_samples_hold_the_integrator(graph):
     follower, sim = graph
     _reset(follower)
-    start = _latest_ns(follower) + 100 * MS
+    # Paused, the simulation stamp is known exactly (this follower may lag the stream).
+    assert follower.call(SetBool, 'simulator/pause', SetBool.Request(data=True)).success
+    time.sleep(0.1)
+    paused = _diagnostics(follower)
+    assert paused['paused'] == 'true'
+    start = int(round(float(paused['stamp']) * 1e3)) * MS + 50 * MS
     samples = [(0, 0.0), (5 * MS, 300.0), (10 * MS, 0.0)]
     for i, (offset, fx) in enumerate(samples):
         msg = WrenchStamped()
@@ -195,6 +200,9 @@ def test_slow_samples_hold_the_integrator(graph):
         msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(start + offset, 10 ** 9)
         msg.wrench.force.x = fx
         follower.pubs['wrench'].publish(msg)
+        if i == 0:
+            time.sleep(0.1)
+            assert follower.call(SetBool, 'simulator/pause', SetBool.Request(data=False))
         time.sleep(0.08)  # far longer than the 5 ms between the samples' stamps
     msgs = _collect_until(follower, start + 200 * MS)
     after = [m for m in msgs if stamp_ns(m.header.stamp) >= start]
@@ -316,7 +324,7 @@ def test_bad_inputs_are_rejected_counted_and_change_nothing(graph):
     assert now, (expected, counts)
     log = sim.log()
     for _, _, _, needle in BAD_INPUTS:
-        assert f'rejected input: ' in log and needle in log, needle
+        assert 'rejected input: ' in log and needle in log, needle
     # State untouched: still exactly at rest, finite, streaming.
     msgs = follower.take('joint_states')
     assert msgs and all(not any(m.position) and not any(m.velocity) for m in msgs)

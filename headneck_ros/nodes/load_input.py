@@ -74,6 +74,10 @@ from std_srvs.srv import Trigger
 
 NS = 1_000_000_000
 FORCING_PERIOD = 0.05   # wall s between forcing sample batches
+# A burst is sent in chunks: Fast DDS's shared-memory port queue holds 512 messages, and a
+# message dropped there is only repaired at the next reliable heartbeat (about 3 s later).
+CHUNK = 100
+CHUNK_PERIOD = 0.002    # wall s between chunks
 
 PARAMETERS = {
     # name: (default, description, low, high)
@@ -225,6 +229,8 @@ class LoadInput(Node):
         self._params = AsyncParameterClient(self, sim)
         self._reset = self.create_client(Trigger, f'{sim}/reset')
         self._forcing = None
+        self._queue = []
+        self._drain_timer = None
         self.create_timer(FORCING_PERIOD, self._stream_forcing)
         self.get_logger().info('ready: ~/impact, ~/forcing, ~/activation, ~/head_load')
 
@@ -276,11 +282,23 @@ class LoadInput(Node):
         for ns, (fx, fz, my) in zip(stamps.tolist(), values.tolist()):
             struct.pack_into('<iI', buf, stamp_at, *_to_stamp(ns))
             struct.pack_into('<6d', buf, data_at, fx, 0.0, fz, 0.0, my, 0.0)
-            self._wrench.publish(bytes(buf))
+            self._queue.append(bytes(buf))
+        self._drain()
         self.get_logger().info(
             f'impact {impact.shape} {impact.duration * 1e3:g} ms, F = ({f.x:g}, {f.z:g}) N, '
             f'M = {m.y:g} N m, frame {frame}, at stamp {start * 1e-9:.6f} s '
             f'({stamps.size} samples)')
+
+    def _drain(self):
+        """Publish the next chunk of queued wrench samples; keep a timer while any remain."""
+        chunk, self._queue = self._queue[:CHUNK], self._queue[CHUNK:]
+        for data in chunk:
+            self._wrench.publish(data)
+        if self._queue and self._drain_timer is None:
+            self._drain_timer = self.create_timer(CHUNK_PERIOD, self._drain)
+        elif not self._queue and self._drain_timer is not None:
+            self.destroy_timer(self._drain_timer)
+            self._drain_timer = None
 
     # -- forcing -----------------------------------------------------------------------------
 

@@ -22,9 +22,8 @@ Numbers are dynamically typed so that a parameter file may write ``stiffness: [2
 :func:`headneck_ros.params.from_flat` checks every value.
 """
 
-from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor
-
 from headneck_ros.params import RunParams
+from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor
 
 NEEDS_RESET = 'takes effect at the next ~/reset'
 
@@ -141,4 +140,3 @@ def plain(value):
     if isinstance(value, (str, bytes, bool, int, float)) or value is None:
         return value
     return list(value)
-

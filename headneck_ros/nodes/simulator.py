@@ -73,7 +73,8 @@ publish_rate        1000.0     output instants per simulated second, Hz (read on
 real_time_factor    1.0        simulated s per wall s; 0: as fast as possible
 publish_clock       false      publish /clock (rosgraph_msgs/Clock)
 activation          0.0        neck muscle activation 0..1, applied from the current time
-input_timeout       0.5        s: an open input stream closes after this long without samples
+input_timeout       4.0        s: an open input stream closes after this long without samples
+                               (longer than a DDS reliable repair, about 3 s)
 stamp_tolerance     1e-4       s: how far in the past a sample stamp may be
 max_force           1e5        N, largest accepted |force| component of ~/wrench
 max_moment          1e4        N m, largest accepted |torque.y| of ~/wrench
@@ -84,6 +85,7 @@ executor            events     events (rclpy EventsExecutor) | single_threaded (
 Services: ``~/reset`` (std_srvs/Trigger) returns to the initial state at t = 0 with the current
 parameters, dropping every load; ``~/pause`` (std_srvs/SetBool) stops (true) or resumes (false)
 the simulation clock.
+
 """
 
 from dataclasses import dataclass
@@ -128,7 +130,7 @@ NODE_PARAMETERS = {
                       None, None, False),
     'activation': (0.0, 'neck muscle activation 0..1, applied from the current time', 0.0,
                    1.0, False),
-    'input_timeout': (0.5, 's: an open input stream closes after this long without samples',
+    'input_timeout': (4.0, 's: an open input stream closes after this long without samples',
                       1e-3, 60.0, False),
     'stamp_tolerance': (1e-4, 's: how far in the past an input sample stamp may be', 0.0, 1.0,
                         False),
@@ -276,7 +278,7 @@ class _Stream:
 
     def append(self, t, value):
         """Add a sample (already validated)."""
-        if self.values and not self.open:
+        if self.values and not self.is_open:
             self.seen_nonzero = False   # the previous pulse has ended: a new one begins
         self.times.append(t)
         self.values.append(value)
@@ -284,8 +286,8 @@ class _Stream:
         self.seen_nonzero = self.seen_nonzero or any(v != 0.0 for v in value)
 
     @property
-    def open(self):
-        """False once a zero sample follows a non-zero one: the signal is known to end."""
+    def is_open(self):
+        """Return False once a zero sample follows a non-zero one: the signal has ended."""
         return any(v != 0.0 for v in self.values[-1]) or not self.seen_nonzero
 
     def flush(self, sim):
@@ -341,7 +343,7 @@ class Simulator(Node):
 
         self.rate = float(self.cfg['publish_rate'])
         self.epoch_ns = 0
-        self.rejected = {kind: 0 for kind in self.REJECT_KINDS}
+        self.rejected = dict.fromkeys(self.REJECT_KINDS, 0)
         self.holds = 0
         self.timeouts = 0
         self.lag_resets = 0
@@ -556,7 +558,7 @@ class Simulator(Node):
         for key in list(self.streams):
             stream = self.streams[key]
             stream.flush(self.sim)
-            if not stream.open:
+            if not stream.is_open:
                 continue
             if wall - stream.arrival > self.cfg['input_timeout']:
                 self.timeouts += 1
@@ -677,7 +679,7 @@ class Simulator(Node):
         self._pub_diag.publish(msg)
 
     def _publish_markers(self):
-        """The linkage for RViz: torso joint, head-neck joint, head COM (DESIGN.md section 1)."""
+        """Publish the linkage for RViz: torso joint, head-neck joint, head COM (DESIGN.md 1)."""
         q, ns = self._last_row
         xi, psi, chi = q
         m = self.run.model
