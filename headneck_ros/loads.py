@@ -252,6 +252,23 @@ class Activation:
         return [(ACTIVATION, _piece(self.start, self.end, POLY, self.level))]
 
 
+@dataclass(frozen=True)
+class ActivationStep:
+    """
+    A change of muscle activation by ``delta`` from ``start`` on (a load in the loads.py sense).
+
+    Sums of steps give the piecewise-constant activation the ``activation`` parameter sets; unlike
+    loads.Activation a step may be negative.
+    """
+
+    delta: float
+    start: float
+
+    def pieces(self):
+        """Return [(channel, piece)] of the step."""
+        return [(ACTIVATION, _piece(self.start, math.inf, POLY, self.delta))]
+
+
 def _check_samples(name, times, values, width):
     t = np.asarray(times, dtype=float)
     v = np.asarray(values, dtype=float)

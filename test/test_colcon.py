@@ -24,8 +24,7 @@ import pytest
 
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 COLCON = os.path.join(os.path.dirname(sys.executable), 'colcon')
-# The recorder's main starts ROS on --help (its owner's to change); it is checked as installed.
-EXECUTABLES = ('headneck', 'simulator', 'load_input')
+EXECUTABLES = ('headneck', 'simulator', 'load_input', 'recorder')
 IGNORE = shutil.ignore_patterns('.venv', '.git', 'build', 'install', 'log', '__pycache__',
                                 '*.egg-info', '.pytest_cache', 'tmp')
 
@@ -45,7 +44,14 @@ def test_colcon_build_installs_executables_config_and_index(tmp_path):
     version = sysconfig.get_python_version()
     env = dict(os.environ, PYTHONPATH=str(prefix / 'lib' / f'python{version}' /
                                           'site-packages'))
-    assert os.access(prefix / 'lib' / 'headneck_ros' / 'recorder', os.X_OK)
+    # What `ros2 run headneck_ros NAME` does: the package prefix from the ament index, then
+    # lib/<package>/NAME.
+    lookup = subprocess.run(
+        [sys.executable, '-c', 'from ament_index_python.packages import get_package_prefix; '
+                               "print(get_package_prefix('headneck_ros'))"],
+        env=dict(env, AMENT_PREFIX_PATH=str(prefix)), capture_output=True, text=True,
+        timeout=30)
+    assert lookup.returncode == 0 and lookup.stdout.strip() == str(prefix), lookup.stderr
     for name in EXECUTABLES:
         exe = prefix / 'lib' / 'headneck_ros' / name
         assert os.access(exe, os.X_OK), name

@@ -60,10 +60,12 @@ import sys
 
 from geometry_msgs.msg import WrenchStamped
 from headneck_ros.errors import LoadError
+from headneck_ros.input_streams import Rejected
 from headneck_ros.loads import COORDINATES, FourierForcing, Impact, SHAPES
 from headneck_ros.nodes import qos
 from headneck_ros.nodes.ros_params import node_descriptor, plain
-from headneck_ros.nodes.simulator import Rejected, spin, vector6_template
+from headneck_ros.nodes.runner import spin
+from headneck_ros.nodes.templates import vector6_template
 import numpy as np
 from rclpy.node import Node
 from rclpy.parameter import Parameter

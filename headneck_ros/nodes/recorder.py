@@ -52,28 +52,24 @@ import time
 from headneck_ros.bag import (DEFAULT_SEGMENT_DURATION, DEFAULT_SEGMENT_SIZE,
                               SegmentedBagWriter)
 from headneck_ros.errors import BagError
+from headneck_ros.nodes import qos
+from headneck_ros.nodes.runner import spin
 from rcl_interfaces.msg import ParameterDescriptor, ParameterEvent, ParameterType
-import rclpy
 from rclpy.event_handler import SubscriptionEventCallbacks
-from rclpy.executors import ExternalShutdownException
-from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 from rclpy.parameter import parameter_value_to_python
 from rclpy.parameter_client import AsyncParameterClient
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 DEFAULT_TOPICS = [
     'joint_states', 'head_twist', 'head_accel', 'simulator/wrench', 'simulator/effort',
     'load_input/impact', 'load_input/forcing', 'load_input/activation', 'load_input/head_load',
     '/clock', 'diagnostics',
 ]
-RECORD_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
-                        reliability=ReliabilityPolicy.RELIABLE,
-                        durability=DurabilityPolicy.VOLATILE)
 GRAPH_PERIOD = 0.1
 PARAMS_NODE = 'simulator'
 PARAMS_TIMEOUT = 2.0
 CLOSE_TIMEOUT = 4.0
+USAGE = __doc__.split('Parameters (read once at start):', 1)[1].strip()
 
 
 def message_class(msgtype):
@@ -146,7 +142,7 @@ class Recorder(Node):
             logger.info(f'{name}: {info.current_count} publishers matched')
 
         self._subscriptions_by_topic[name] = self.create_subscription(
-            cls, name, lambda data: write(tid, now(), data), RECORD_QOS, raw=True,
+            cls, name, lambda data: write(tid, now(), data), qos.RECORD, raw=True,
             event_callbacks=SubscriptionEventCallbacks(matched=on_matched))
         logger.info(f'subscribed {name} ({msgtype})')
 
@@ -198,33 +194,7 @@ class Recorder(Node):
 
 def main(args=None):
     """Run the recorder until SIGINT or SIGTERM, then close the bag."""
-    rclpy.init(args=args)
-    try:
-        node = Recorder()
-    except (BagError, rclpy.exceptions.ParameterException) as error:
-        print(f'recorder: error: {error}', file=sys.stderr)
-        rclpy.try_shutdown()
-        return 2
-    executor = EventsExecutor()
-    executor.add_node(node)
-    status = 0
-    try:
-        # EventsExecutor.spin() busy-waits (a full core) in this rclpy build; spin_once with a
-        # timeout sleeps between events. Shutdown (SIGINT, SIGTERM) wakes it.
-        while rclpy.ok():
-            executor.spin_once(timeout_sec=0.5)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        try:
-            node.close()
-        except BagError as error:
-            print(f'recorder: error: {error}', file=sys.stderr)
-            status = 1
-        executor.shutdown()
-        node.destroy_node()
-        rclpy.try_shutdown()
-    return status
+    return spin(Recorder, 'recorder', USAGE, args)
 
 
 if __name__ == '__main__':

@@ -88,7 +88,6 @@ the simulation clock.
 
 """
 
-from dataclasses import dataclass
 import math
 import struct
 import sys
@@ -98,16 +97,16 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import AccelStamped, Point, TwistStamped, WrenchStamped
 from headneck_ros import loads as loads_mod
 from headneck_ros.errors import HeadneckError
+from headneck_ros.input_streams import InputStream, parse_frame, Rejected
 from headneck_ros.nodes import qos
 from headneck_ros.nodes.ros_params import node_descriptor, plain, run_defaults, run_descriptor
+from headneck_ros.nodes.runner import spin
+from headneck_ros.nodes.templates import clock_template, joint_state_template, vector6_template
 from headneck_ros.params import from_flat
 from headneck_ros.simulation import Simulation
 from headneck_ros.solvers import JOINT_NAMES, Outcome
 import numpy as np
 from rcl_interfaces.msg import SetParametersResult
-import rclpy
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
-from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
@@ -119,7 +118,6 @@ PACED_BATCH = 50            # most instants one tick publishes when catching up
 MAX_LAG = 0.25              # wall s behind schedule after which pacing restarts from now
 DIAGNOSTICS_PERIOD = 1.0    # wall s
 MARKER_PERIOD = 1.0 / 30.0  # wall s
-FRAMES = ('world', 'head')
 
 NODE_PARAMETERS = {
     # name: (default, description, low, high, read_only)
@@ -142,180 +140,6 @@ NODE_PARAMETERS = {
 }
 
 USAGE = __doc__.split('Parameters\n----------', 1)[1].strip()
-
-
-class _Cdr:
-    """
-    Little-endian CDR encoder of one fixed-layout message (OMG CDR, XCDR1 as ROS 2 uses it).
-
-    Alignment is relative to the end of the 4-byte encapsulation header. :meth:`f64` and
-    :meth:`stamp` return the byte offset of their value, for ``struct.pack_into`` later.
-    """
-
-    def __init__(self):
-        self.buf = bytearray(b'\x00\x01\x00\x00')
-
-    def _align(self, n):
-        self.buf += bytes(-(len(self.buf) - 4) % n)
-
-    def u32(self, value):
-        self._align(4)
-        self.buf += struct.pack('<I', value)
-
-    def stamp(self):
-        self._align(4)
-        offset = len(self.buf)
-        self.buf += bytes(8)
-        return offset
-
-    def string(self, text):
-        data = text.encode() + b'\x00'
-        self.u32(len(data))
-        self.buf += data
-
-    def f64(self, count=1):
-        self._align(8)
-        offset = len(self.buf)
-        self.buf += bytes(8 * count)
-        return offset
-
-    def header(self, frame_id):
-        offset = self.stamp()
-        self.string(frame_id)
-        return offset
-
-
-def joint_state_template(names=JOINT_NAMES, frame_id='torso'):
-    """
-    Return (buffer, stamp offset, (position, velocity, effort) offsets) of a JointState.
-
-    Parameters
-    ----------
-    names : sequence of str
-        Joint names.
-    frame_id : str
-        header.frame_id.
-
-    Returns
-    -------
-    tuple
-        bytearray of the CDR message and the byte offsets of the fields to patch.
-
-    """
-    cdr = _Cdr()
-    stamp = cdr.header(frame_id)
-    cdr.u32(len(names))
-    for name in names:
-        cdr.string(name)
-    arrays = []
-    for _ in range(3):
-        cdr.u32(len(names))
-        arrays.append(cdr.f64(len(names)))
-    return cdr.buf, stamp, tuple(arrays)
-
-
-def vector6_template(frame_id='world'):
-    """
-    Return (buffer, stamp offset, offset of the 6 doubles) of a TwistStamped or AccelStamped.
-
-    Parameters
-    ----------
-    frame_id : str
-        header.frame_id.
-
-    Returns
-    -------
-    tuple
-        bytearray and the offsets of the stamp and of linear.x (then y, z, angular x, y, z).
-
-    """
-    cdr = _Cdr()
-    stamp = cdr.header(frame_id)
-    return cdr.buf, stamp, cdr.f64(6)
-
-
-def clock_template():
-    """Return (buffer, stamp offset) of a rosgraph_msgs/Clock."""
-    cdr = _Cdr()
-    return cdr.buf, cdr.stamp()
-
-
-@dataclass(frozen=True)
-class ActivationStep:
-    """
-    A change of muscle activation by ``delta`` from ``start`` on (a load in the loads.py sense).
-
-    Sums of steps give the piecewise-constant activation the ``activation`` parameter sets; unlike
-    loads.Activation a step may be negative.
-    """
-
-    delta: float
-    start: float
-
-    def pieces(self):
-        """Return [(channel, piece)] of the step."""
-        return [(loads_mod.ACTIVATION, (self.start, math.inf, loads_mod.POLY, self.delta, 0.0,
-                                        0.0, 0.0))]
-
-
-class Rejected(Exception):
-    """An input sample failed validation: ``kind`` is the diagnostics counter it adds to."""
-
-    def __init__(self, kind, field, reason):
-        super().__init__(f'{field}: {reason}')
-        self.kind = kind
-
-
-class _Stream:
-    """Samples of one input signal not yet handed to the simulation, and its hold state."""
-
-    def __init__(self, make):
-        self.make = make        # (times, values) -> load
-        self.times = []
-        self.values = []
-        self.arrival = 0.0      # wall time of the newest sample
-        self.seen_nonzero = False
-
-    def append(self, t, value):
-        """Add a sample (already validated)."""
-        if self.values and not self.is_open:
-            self.seen_nonzero = False   # the previous pulse has ended: a new one begins
-        self.times.append(t)
-        self.values.append(value)
-        self.arrival = time.monotonic()
-        self.seen_nonzero = self.seen_nonzero or any(v != 0.0 for v in value)
-
-    @property
-    def is_open(self):
-        """Return False once a zero sample follows a non-zero one: the signal has ended."""
-        return any(v != 0.0 for v in self.values[-1]) or not self.seen_nonzero
-
-    def flush(self, sim):
-        """Give the samples since the last flush to ``sim`` as one load; keep the newest."""
-        if len(self.times) >= 2:
-            if any(v != 0.0 for row in self.values for v in row):
-                sim.add_load(self.make(tuple(self.times), tuple(self.values)))
-            self.times = self.times[-1:]
-            self.values = self.values[-1:]
-
-
-def _parse_frame(frame_id):
-    """Return (frame, point or None) of a ~/wrench header.frame_id, or raise Rejected."""
-    frame, _, point = frame_id.partition('@')
-    frame = frame or 'world'
-    if frame not in FRAMES:
-        raise Rejected('frame', 'header.frame_id',
-                       f'{frame_id!r} is unknown: expected world or head, optionally @d,r')
-    if not point:
-        return frame, None
-    try:
-        d, r = (float(v) for v in point.split(','))
-    except ValueError:
-        raise Rejected('frame', 'header.frame_id',
-                       f'{frame_id!r}: the point after @ must be d,r in m') from None
-    if not (math.isfinite(d) and math.isfinite(r)):
-        raise Rejected('non_finite', 'header.frame_id', f'{frame_id!r}: point is not finite')
-    return frame, (d, r)
 
 
 class Simulator(Node):
@@ -397,7 +221,7 @@ class Simulator(Node):
 
     def _set_activation(self, level):
         if level != self.level:
-            self.sim.add_load(ActivationStep(level - self.level, self.sim.t))
+            self.sim.add_load(loads_mod.ActivationStep(level - self.level, self.sim.t))
             self.level = level
 
     def stamp_ns(self, k):
@@ -481,7 +305,7 @@ class Simulator(Node):
                 if abs(value) > self.cfg[limit]:
                     raise Rejected('limit', f'wrench.{field}',
                                    f'|{value:g}| exceeds {limit}={self.cfg[limit]:g}')
-            frame, point = _parse_frame(msg.header.frame_id)
+            frame, point = parse_frame(msg.header.frame_id)
             self._add_sample(('wrench', frame, point), msg.header.stamp, (f.x, f.z, m.y),
                              lambda t, v: loads_mod.SampledWrench(t, v, point, frame))
         except Rejected as error:
@@ -536,7 +360,7 @@ class Simulator(Node):
             # The previous sample is behind the integrator: this one starts a new signal.
             if stream is not None:
                 stream.flush(self.sim)
-            stream = self.streams[key] = _Stream(make)
+            stream = self.streams[key] = InputStream(make)
         stream.append(t, value)
 
     def _add_now(self, key, value, make):
@@ -703,65 +527,6 @@ class Simulator(Node):
             marker.header.stamp.sec, marker.header.stamp.nanosec = sec, nsec
             marker.pose.orientation.w = 1.0
         self._pub_markers.publish(MarkerArray(markers=[line, sphere]))
-
-
-def wants_help(argv):
-    """Return True when the arguments before ``--ros-args`` ask for help."""
-    user = argv[:argv.index('--ros-args')] if '--ros-args' in argv else argv
-    return '-h' in user or '--help' in user
-
-
-def spin(node_class, name, usage, args=None):
-    """
-    Run one node: ``--help`` prints ``usage`` without starting ROS; errors are one line.
-
-    Parameters
-    ----------
-    node_class : type
-        The Node subclass; its ``cfg['executor']`` picks the executor if present.
-    name : str
-        Executable name for messages.
-    usage : str
-        Text printed by ``--help``.
-    args : list of str, optional
-        Command-line arguments (default sys.argv[1:]).
-
-    Returns
-    -------
-    int
-        Exit code: 0, or 2 on a bad parameter.
-
-    """
-    argv = sys.argv[1:] if args is None else list(args)
-    if wants_help(argv):
-        print(f'usage: {name} [--ros-args --params-file FILE -p NAME:=VALUE ...]\n\n{usage}')
-        return 0
-    rclpy.init(args=[name, *argv])
-    node = None
-    try:
-        try:
-            node = node_class()
-        except (HeadneckError, rclpy.exceptions.ParameterException) as error:
-            print(f'{name}: error: {error}', file=sys.stderr)
-            return 2
-        kind = getattr(node, 'cfg', {}).get('executor', 'events')
-        executor = EventsExecutor() if kind == 'events' else SingleThreadedExecutor()
-        executor.add_node(node)
-        # EventsExecutor.spin() busy-waits (a full core) and ignores its timers in this rclpy
-        # build; spin_once with a timeout sleeps between events, and shutdown wakes it.
-        while rclpy.ok():
-            executor.spin_once(timeout_sec=0.5)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except rclpy.exceptions.RCLError:
-        # A callback that ran while SIGINT/SIGTERM was shutting the context down.
-        if rclpy.ok():
-            raise
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
 
 
 def main(args=None):
