@@ -34,7 +34,8 @@ def add_arguments(parser):
                         help='solve the default impact with DTM and RK4 without ROS')
     parser.add_argument('--t-end', type=float, default=1.0, help='simulated time, s (default 1)')
     parser.add_argument('--output', metavar='DIR', default='demo_output',
-                        help='folder for the bag and plots (default demo_output)')
+                        help='folder for the runs (default demo_output): each run writes '
+                             'DIR/run_<date>_<time>/ with the bag, plots and logs')
 
 
 def offline(t_end, plot):
@@ -70,4 +71,5 @@ def main(args):
     if args.offline:
         return offline(args.t_end, os.path.join(args.output, 'dtm_vs_rk4.png'))
     from headneck_ros.nodes.demo import run_demo
-    return run_demo(t_end=args.t_end, output=args.output)
+    return run_demo(t_end=args.t_end,
+                    output=os.path.join(args.output, time.strftime('run_%Y%m%d_%H%M%S')))

@@ -15,12 +15,14 @@
 """
 The ROS part of ``headneck demo``: nodes in separate processes, an impact over a topic, peaks.
 
-:func:`run_demo` starts every process of :data:`PROCESSES` (the simulator and load_input; the
-recorder goes in the same list) on a private ROS domain with localhost-only discovery, waits for
-``joint_states``, publishes the default impact (400 N, 10 ms half-sine at the head COM, paper
-section 5) on ``load_input/impact``, follows ``joint_states`` and ``head_accel`` from this
-process for ``t_end`` s of simulation time after the pulse start, prints the peak head angle
-(xi + psi), angular velocity and angular acceleration, and ends every process.
+:func:`run_demo` starts every process of :data:`PROCESSES` (the simulator, load_input and the
+recorder) on a private ROS domain with localhost-only discovery, waits for ``joint_states`` and
+for the recorder to subscribe to it, publishes the default impact (400 N, 10 ms half-sine at
+the head COM, headneck_ros.loads.Impact) on ``load_input/impact``, follows ``joint_states`` and
+``head_accel`` from this process for ``t_end`` s of simulation time after the pulse start,
+prints the peak head angle (xi + psi), angular velocity and angular acceleration, ends every
+process (the recorder closes its bag on SIGINT) and analyses the recorded bag
+(``headneck analyze``).
 """
 
 import csv
@@ -29,10 +31,12 @@ import os
 import signal
 import subprocess
 import sys
+import tempfile
 import threading
 import time
 
 from geometry_msgs.msg import AccelStamped, WrenchStamped
+from headneck_ros.commands import analyze
 from headneck_ros.errors import HeadneckError
 from headneck_ros.nodes import qos
 import rclpy
@@ -41,9 +45,11 @@ from sensor_msgs.msg import JointState
 
 NS = 1_000_000_000
 # (name, python module, extra arguments): started in this order, stopped in reverse.
+# ``{bag}`` is replaced by the bag folder of the run.
 PROCESSES = [
     ('simulator', 'headneck_ros.nodes.simulator', []),
     ('load_input', 'headneck_ros.nodes.load_input', []),
+    ('recorder', 'headneck_ros.nodes.recorder', ['--ros-args', '-p', 'output:={bag}']),
 ]
 START_TIMEOUT = 20.0    # wall s for the nodes to come up
 FOLLOW_TIMEOUT = 20.0   # wall s for the run to reach t_end
@@ -114,11 +120,12 @@ class _Follower:
         self.thread.join(2.0)
 
 
-def _start(domain, logs):
+def _start(domain, logs, bag):
     env = dict(os.environ, ROS_DOMAIN_ID=str(domain), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST',
                PYTHONUNBUFFERED='1')
     procs = []
     for name, module, args in PROCESSES:
+        args = [arg.replace('{bag}', bag) for arg in args]
         log = open(os.path.join(logs, f'{name}.log'), 'w') if logs else subprocess.DEVNULL
         procs.append((name, subprocess.Popen([sys.executable, '-m', module, *args], env=env,
                                              stdout=log, stderr=subprocess.STDOUT), log))
@@ -152,8 +159,9 @@ def run_demo(t_end=1.0, output=None, logs=None, out=sys.stdout):
     t_end : float
         Simulated s to follow after the impact start (> 0).
     output : str, optional
-        Folder (created) for ``joint_states.csv`` (the followed joint states: stamp_s, xi,
-        psi, chi, dxi, dpsi, dchi) and the node logs ``<name>.log``; None: nothing written.
+        Folder (created) for the recorded bag ``bag/``, ``joint_states.csv`` (the followed
+        joint states: stamp_s, xi, psi, chi, dxi, dpsi, dchi) and the node logs
+        ``<name>.log``; None: a temporary folder, removed at the end.
     logs : str, optional
         Folder for the node logs (default: ``output``; both None: discarded).
     out : file
@@ -167,21 +175,29 @@ def run_demo(t_end=1.0, output=None, logs=None, out=sys.stdout):
     """
     if not t_end > 0 or not math.isfinite(t_end):
         raise HeadneckError(f't_end={t_end} must be a finite number > 0 s')
-    if output:
-        try:
-            os.makedirs(output, exist_ok=True)
-        except OSError as error:
-            raise HeadneckError(f'cannot create {output}: {error.strerror}') from None
+    if output is None:
+        with tempfile.TemporaryDirectory(prefix='headneck_demo_') as folder:
+            return run_demo(t_end, folder, logs, out)
+    try:
+        os.makedirs(output, exist_ok=True)
+    except OSError as error:
+        raise HeadneckError(f'cannot create {output}: {error.strerror}') from None
+    bag = os.path.join(output, 'bag')
+    if os.path.exists(bag):
+        raise HeadneckError(f'{bag} exists: choose another --output folder or remove it')
     logs = logs or output
     domain = demo_domain()
     began = time.monotonic()
-    procs = _start(domain, logs)
+    procs = _start(domain, logs, bag)
     follower = None
     try:
         follower = _Follower(domain)
+        # Up: joint_states flows, load_input listens, the recorder subscribed (after us).
         if not follower.wait(lambda: follower.joints and
-                             follower.impact.get_subscription_count() > 0, START_TIMEOUT):
-            raise HeadneckError('the simulator or load_input did not come up within '
+                             follower.impact.get_subscription_count() > 0 and
+                             follower.node.count_subscribers('joint_states') >= 2,
+                             START_TIMEOUT):
+            raise HeadneckError('the simulator, load_input or recorder did not come up within '
                                 f'{START_TIMEOUT:g} s (ROS domain {domain})')
         msg = WrenchStamped()
         msg.wrench.force.x = IMPACT_FORCE
@@ -213,17 +229,18 @@ def run_demo(t_end=1.0, output=None, logs=None, out=sys.stdout):
           file=out)
     print(f'peak head angular acceleration: {peak["alpha"]:.1f} rad/s^2 at '
           f'{peak["alpha_t"]:.4f} s', file=out)
-    if output:
-        path = os.path.join(output, 'joint_states.csv')
-        with open(path, 'w', newline='') as stream:
-            writer = csv.writer(stream)
-            writer.writerow(['stamp_s', 'xi', 'psi', 'chi', 'dxi', 'dpsi', 'dchi'])
-            writer.writerows([(row[0] / NS, *row[1:]) for row in joints])
-        print(f'wrote {path}', file=out)
+    path = os.path.join(output, 'joint_states.csv')
+    with open(path, 'w', newline='') as stream:
+        writer = csv.writer(stream)
+        writer.writerow(['stamp_s', 'xi', 'psi', 'chi', 'dxi', 'dpsi', 'dchi'])
+        writer.writerows([(row[0] / NS, *row[1:]) for row in joints])
+    print(f'wrote {path}', file=out)
     bad = {name: code for name, code in codes.items() if code != 0}
     print(f'processes ended: {", ".join(f"{n} {c}" for n, c in codes.items())}; '
           f'{time.monotonic() - began:.1f} s', file=out)
-    return 1 if bad else 0
+    print(f'\nrecorded bag {bag}:', file=out)
+    analyzed = analyze.run([bag], plot=os.path.join(output, 'analysis.png'), stdout=out)
+    return 1 if bad or analyzed else 0
 
 
 def _peaks(joints, accel):
