@@ -19,8 +19,8 @@ Phase 1 (per executor): the simulator at real_time_factor 1 for ``--duration`` s
 joint_states subscriber in a second process. Reported: ticks received over expected
 (wall window x publish_rate; target >= 0.999), subscriber inter-arrival p50/p99 (target
 p99 <= 1.5 ms) and simulator CPU over the window from /proc (target <= 35 % of a core).
-Phase 2: real_time_factor 0 with /clock; the faster-than-real-time factor is the simulation
-stamp advance over wall time between the simulator's diagnostics (target >= 20).
+Phase 2: real_time_factor 0 with /clock; the faster-than-real-time factor is the stamp advance
+of the joint states the subscriber received over the wall time it took (target >= 20).
 
 Usage: ``.venv/bin/python bench/streaming.py [--duration 60]
 [--executors events,single_threaded]``.
@@ -47,22 +47,16 @@ def subscriber(duration, topic):
     from rclpy.experimental import EventsExecutor
     from headneck_ros.nodes import qos
     from sensor_msgs.msg import JointState
-    from diagnostic_msgs.msg import DiagnosticArray
     rclpy.init()
     node = rclpy.create_node('bench_subscriber')
-    arrivals, stamps, diags = [], [], []
+    arrivals, stamps = [], []
 
     def on_joint(data):
         arrivals.append(time.monotonic())
         sec, nsec = struct.unpack_from('<iI', data, 4)
         stamps.append(sec * 1_000_000_000 + nsec)
 
-    def on_diag(msg):
-        values = {kv.key: kv.value for kv in msg.status[0].values}
-        diags.append((time.monotonic(), float(values['stamp'])))
-
     node.create_subscription(JointState, topic, on_joint, qos.STREAM, raw=True)
-    node.create_subscription(DiagnosticArray, 'diagnostics', on_diag, qos.DIAGNOSTICS)
     executor = EventsExecutor()
     executor.add_node(node)
     end = None
@@ -70,7 +64,7 @@ def subscriber(duration, topic):
         executor.spin_once(timeout_sec=0.1)
         if end is None and arrivals:
             end = time.monotonic() + duration
-    print(json.dumps({'arrivals': arrivals, 'stamps': stamps, 'diags': diags}))
+    print(json.dumps({'arrivals': arrivals, 'stamps': stamps}))
     node.destroy_node()
     rclpy.try_shutdown()
 
@@ -105,10 +99,8 @@ def run_phase(executor, rtf, duration, env):
     arrivals, stamps = arrivals[keep], stamps[keep]
     gaps = np.diff(arrivals) * 1e3
     span = arrivals[-1] - arrivals[0]
-    diags = np.array(data['diags'])
-    ftrt = float('nan')
-    if diags.shape[0] >= 3:
-        ftrt = (diags[-1, 1] - diags[1, 1]) / (diags[-1, 0] - diags[1, 0])
+    # Simulated seconds delivered to the subscriber per wall second.
+    ftrt = (stamps[-1] - stamps[0]) / 1e9 / span
     return {
         'executor': executor, 'rtf': rtf,
         'ticks': (stamps.size - 1) / (span * 1000.0),
