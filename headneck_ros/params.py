@@ -32,6 +32,49 @@ import yaml
 VARIANTS = ('full', 'published')
 METHODS = ('dtm', 'rk4', 'scipy')
 
+# The run parameters, the one place their meaning and accepted range are written (the ROS
+# ParameterDescriptors of headneck_ros.nodes.ros_params are built from it):
+# name -> (description with units and source, rule). A rule is (low, high, low_open) for a
+# number, ('list', size, minimum or None), ('choice', options) or ('int', minimum).
+SPEC = {
+    'model.head_mass': ('m_H, head mass, kg (paper Table 1)', (0.0, 1e6, True)),
+    'model.neck_mass': ('m_N, neck mass, kg (Table 1)', (0.0, 1e6, True)),
+    'model.body_mass': ('m_B, torso mass, kg (Table 1)', (0.0, 1e6, True)),
+    'model.neck_length': ('L, neck length, m (Table 1)', (0.0, 1e6, True)),
+    'model.head_com_offset': ('h, head-neck joint to head COM, m (Table 1)', (0.0, 10.0, True)),
+    'model.head_inertia': ('H_zz, head inertia about its COM, kg m^2 (Table 1)',
+                           (0.0, 1e6, True)),
+    'model.neck_inertia': ('N_zz, neck inertia about its COM, kg m^2 (Table 1)',
+                           (0.0, 1e6, True)),
+    'model.gravity': ('g, m/s^2, along -z', (0.0, 100.0, False)),
+    'model.torso_axis_angle': ('alpha, direction of the torso translation chi, rad',
+                               (-math.pi, math.pi, False)),
+    'model.stiffness': ('K of neck, head (N m/rad) and torso (N/m) joints, paper eq. 18',
+                        ('list', 3, 0.0)),
+    'model.damping': ('D of neck, head (N m s/rad) and torso (N s/m) joints, eq. 18',
+                      ('list', 3, 0.0)),
+    'model.rest_position': ('q_0, joint rest position: rad, rad, m', ('list', 3, None)),
+    'model.active_stiffness': ('K added to neck, head joints at activation 1, N m/rad',
+                               ('list', 2, 0.0)),
+    'model.active_damping': ('D added to neck, head joints at activation 1, N m s/rad',
+                             ('list', 2, 0.0)),
+    'model.head_load_mass': ('m_L, mass carried on the head, kg (DESIGN.md section 2)',
+                             (0.0, 1e3, False)),
+    'model.head_load_offset': ('d_L, carried mass along the head axis from the head-neck '
+                               'joint, m', (-10.0, 10.0, False)),
+    'model.variant': ('full | published (DESIGN.md section 3)', ('choice', VARIANTS)),
+    'initial.position': ('initial xi, psi (rad), chi (m)', ('list', 3, None)),
+    'initial.velocity': ('initial rates: rad/s, rad/s, m/s', ('list', 3, None)),
+    'solver.method': ('dtm (with RK4 fallback) | rk4 | scipy (headneck simulate only)',
+                      ('choice', METHODS)),
+    'solver.tolerance': ('DTM tolerance: order ceil(-ln(tol)/2 + 1) and step (Jorba & Zou '
+                         '2005); scipy rtol and atol', (1e-16, 1e-2, False)),
+    'solver.rk4_step': ('RK4 step and RK4 fallback step, s', (0.0, 1.0, True)),
+    'solver.min_step': ('a DTM step estimate below this falls back to RK4, s', (0.0, 1.0, True)),
+    'solver.max_step': ('longest DTM step, s', (0.0, 10.0, True)),
+    'solver.max_steps': ('step limit of one integration', ('int', 1)),
+}
+
 
 def _vector(name, value, size=3):
     try:
@@ -52,6 +95,32 @@ def _number(name, value, low=-math.inf, high=math.inf, low_open=False):
         bracket = '(' if low_open else '['
         raise ParameterError(name, value, f'a finite number in {bracket}{low:g}, {high:g}]')
     return value
+
+
+def check(name, value):
+    """Return ``value`` converted and checked by the SPEC rule of ``name``, or raise."""
+    rule = SPEC[name][1]
+    if rule[0] == 'list':
+        _, size, minimum = rule
+        vec = _vector(name, value, size)
+        if minimum is not None and min(vec) < minimum:
+            raise ParameterError(name, list(vec), f'{size} finite numbers >= {minimum:g}')
+        return vec
+    if rule[0] == 'choice':
+        if value not in rule[1]:
+            raise ParameterError(name, value, ' or '.join(rule[1]))
+        return value
+    if rule[0] == 'int':
+        if not isinstance(value, int) or isinstance(value, bool) or value < rule[1]:
+            raise ParameterError(name, value, f'an integer >= {rule[1]}')
+        return value
+    return _number(name, value, *rule)
+
+
+def _check_fields(obj, group):
+    for item in fields(obj):
+        object.__setattr__(obj, item.name, check(f'{group}.{item.name}',
+                                                 getattr(obj, item.name)))
 
 
 @dataclass(frozen=True)
@@ -82,31 +151,7 @@ class ModelParams:
     variant: str = 'full'
 
     def __post_init__(self):
-        positive = ('head_mass', 'neck_mass', 'body_mass', 'neck_length', 'head_inertia',
-                    'neck_inertia')
-        for name in positive:
-            object.__setattr__(self, name, _number(f'model.{name}', getattr(self, name),
-                                                   0.0, 1e6, low_open=True))
-        object.__setattr__(self, 'head_com_offset',
-                           _number('model.head_com_offset', self.head_com_offset, 0.0, 10.0,
-                                   low_open=True))
-        object.__setattr__(self, 'gravity', _number('model.gravity', self.gravity, 0.0, 100.0))
-        object.__setattr__(self, 'torso_axis_angle',
-                           _number('model.torso_axis_angle', self.torso_axis_angle,
-                                   -math.pi, math.pi))
-        object.__setattr__(self, 'head_load_mass',
-                           _number('model.head_load_mass', self.head_load_mass, 0.0, 1e3))
-        object.__setattr__(self, 'head_load_offset',
-                           _number('model.head_load_offset', self.head_load_offset, -10.0, 10.0))
-        for name, size in (('stiffness', 3), ('damping', 3), ('rest_position', 3),
-                           ('active_stiffness', 2), ('active_damping', 2)):
-            vec = _vector(f'model.{name}', getattr(self, name), size)
-            if name != 'rest_position' and min(vec) < 0.0:
-                raise ParameterError(f'model.{name}', list(vec),
-                                     f'{size} finite numbers >= 0')
-            object.__setattr__(self, name, vec)
-        if self.variant not in VARIANTS:
-            raise ParameterError('model.variant', self.variant, ' or '.join(VARIANTS))
+        _check_fields(self, 'model')
 
     @property
     def total_mass(self):
@@ -137,8 +182,7 @@ class InitialState:
     velocity: tuple = (0.0, 0.0, 0.0)
 
     def __post_init__(self):
-        object.__setattr__(self, 'position', _vector('initial.position', self.position))
-        object.__setattr__(self, 'velocity', _vector('initial.velocity', self.velocity))
+        _check_fields(self, 'initial')
 
 
 @dataclass(frozen=True)
@@ -159,14 +203,7 @@ class SolverOptions:
     max_steps: int = 10_000_000
 
     def __post_init__(self):
-        if self.method not in METHODS:
-            raise ParameterError('solver.method', self.method, ' or '.join(METHODS))
-        _number('solver.tolerance', self.tolerance, 1e-16, 1e-2)
-        _number('solver.rk4_step', self.rk4_step, 0.0, 1.0, low_open=True)
-        _number('solver.min_step', self.min_step, 0.0, 1.0, low_open=True)
-        _number('solver.max_step', self.max_step, 0.0, 10.0, low_open=True)
-        if not isinstance(self.max_steps, int) or self.max_steps < 1:
-            raise ParameterError('solver.max_steps', self.max_steps, 'an integer >= 1')
+        _check_fields(self, 'solver')
 
 
 @dataclass(frozen=True)

@@ -22,45 +22,14 @@ Numbers are dynamically typed so that a parameter file may write ``stiffness: [2
 :func:`headneck_ros.params.from_flat` checks every value.
 """
 
-from headneck_ros.params import RunParams
+from headneck_ros.params import RunParams, SPEC
 from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor
 
 NEEDS_RESET = 'takes effect at the next ~/reset'
 
-# name: (description with units, (low, high) or None)
-RUN_PARAMETERS = {
-    'model.head_mass': ('m_H, head mass, kg (paper Table 1)', (0.0, 1e6)),
-    'model.neck_mass': ('m_N, neck mass, kg (Table 1)', (0.0, 1e6)),
-    'model.body_mass': ('m_B, torso mass, kg (Table 1)', (0.0, 1e6)),
-    'model.neck_length': ('L, neck length, m (Table 1)', (0.0, 1e6)),
-    'model.head_com_offset': ('h, head-neck joint to head COM, m (Table 1)', (0.0, 10.0)),
-    'model.head_inertia': ('H_zz, head inertia about its COM, kg m^2 (Table 1)', (0.0, 1e6)),
-    'model.neck_inertia': ('N_zz, neck inertia about its COM, kg m^2 (Table 1)', (0.0, 1e6)),
-    'model.gravity': ('g, m/s^2, along -z', (0.0, 100.0)),
-    'model.torso_axis_angle': ('alpha, direction of the torso translation chi, rad',
-                               (-3.141592653589793, 3.141592653589793)),
-    'model.stiffness': ('K of neck, head (N m/rad) and torso (N/m) joints, paper eq. 18, >= 0',
-                        None),
-    'model.damping': ('D of neck, head (N m s/rad) and torso (N s/m) joints, eq. 18, >= 0',
-                      None),
-    'model.rest_position': ('q_0, joint rest position: rad, rad, m', None),
-    'model.active_stiffness': ('K added to neck, head joints at activation 1, N m/rad', None),
-    'model.active_damping': ('D added to neck, head joints at activation 1, N m s/rad', None),
-    'model.head_load_mass': ('m_L, mass carried on the head, kg (DESIGN.md section 2)',
-                             (0.0, 1e3)),
-    'model.head_load_offset': ('d_L, carried mass along the head axis from the head-neck '
-                               'joint, m', (-10.0, 10.0)),
-    'model.variant': ('full | published (DESIGN.md section 3)', None),
-    'initial.position': ('initial xi, psi (rad), chi (m)', None),
-    'initial.velocity': ('initial rates: rad/s, rad/s, m/s', None),
-    'solver.method': ('dtm (with RK4 fallback) | rk4', None),
-    'solver.tolerance': ('DTM tolerance: order ceil(-ln(tol)/2 + 1) and step (Jorba & Zou '
-                         '2005)', (1e-16, 1e-2)),
-    'solver.rk4_step': ('RK4 step and RK4 fallback step, s', (0.0, 1.0)),
-    'solver.min_step': ('a DTM step estimate below this falls back to RK4, s', (0.0, 1.0)),
-    'solver.max_step': ('longest DTM step, s', (0.0, 10.0)),
-    'solver.max_steps': ('step limit of one advance, >= 1', None),
-}
+# name: (description with units, (low, high) or None), from headneck_ros.params.SPEC.
+RUN_PARAMETERS = {name: (text, None if isinstance(rule[0], str) else rule[:2])
+                  for name, (text, rule) in SPEC.items()}
 
 
 def run_descriptor(name):
