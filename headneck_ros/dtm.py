@@ -285,7 +285,9 @@ def propagate(x0, t0, t_end, samples, method, order, p, pieces, points, breaks, 
 
     method 0 is DTM with RK4 fallback, 1 is fixed-step RK4. ``samples`` (n,) sorted times in
     [t0, t_end]; out_x (n, 6) and out_a (n, 3) receive x and du/dt at them.
-    Returns (t, x, outcome, steps, fallbacks, written, h_min, h_max).
+    Returns (t, x, outcome, steps, fallbacks, written, h_min, h_max, non_finite): fallbacks
+    counts every RK4 fallback step, non_finite those whose Taylor coefficients were not finite
+    (the others had a step estimate below min_step).
     """
     n_ord = order if method == 0 else 1
     Q = np.zeros((3, n_ord + 1))
@@ -301,6 +303,7 @@ def propagate(x0, t0, t_end, samples, method, order, p, pieces, points, breaks, 
     bi = 0
     steps = 0
     fallbacks = 0
+    non_finite = 0
     h_min = math.inf
     h_max = 0.0
     outcome = SUCCESS
@@ -335,14 +338,17 @@ def propagate(x0, t0, t_end, samples, method, order, p, pieces, points, breaks, 
             for k in (order - 1, order):
                 nk = 0.0
                 for i in range(3):
+                    # Tested one by one: max() would pass over a NaN.
+                    if not (math.isfinite(Q[i, k]) and math.isfinite(U[i, k])):
+                        finite = False
                     nk = max(nk, abs(Q[i, k]), abs(U[i, k]))
-                if not math.isfinite(nk):
-                    finite = False
-                elif nk > 0.0:
+                if finite and nk > 0.0:
                     rho = min(rho, (x_norm / nk) ** (1.0 / k))
             h_dtm = rho * safety
             if not finite or not h_dtm >= min_step:
                 use_rk4 = True
+                if not finite:
+                    non_finite += 1
             elif h_dtm < h_cap:
                 h = h_dtm
                 target = t + h
@@ -398,4 +404,4 @@ def propagate(x0, t0, t_end, samples, method, order, p, pieces, points, breaks, 
         h_max = max(h_max, h)
         x[:] = x_new
         t = target
-    return t, x, outcome, steps, fallbacks, si, h_min, h_max
+    return t, x, outcome, steps, fallbacks, si, h_min, h_max, non_finite

@@ -25,6 +25,7 @@ tests check them against a sympy.physics.mechanics derivation. The DTM and RK4 k
 """
 
 from headneck_ros import loads as loads_mod
+from numba import njit
 import numpy as np
 
 
@@ -163,20 +164,32 @@ def head_kinematics(q, u, du, p):
     chi'' e + L (xi'' u'(xi) - xi'^2 u(xi)) + h (th'' u'(th) - th'^2 u(th)), th = xi + psi,
     with u(a) = (sin a, cos a), u'(a) = (cos a, -sin a). Kinematic, without gravity.
     """
-    length, h, alpha = p[2], p[3], p[7]
-    xi, th = q[:, 0], q[:, 0] + q[:, 1]
-    dxi, dth = u[:, 0], u[:, 0] + u[:, 1]
-    ddxi, ddth = du[:, 0], du[:, 0] + du[:, 1]
-    e = np.array([np.cos(alpha), np.sin(alpha)])
-    unit = np.stack([np.sin(xi), np.cos(xi)], axis=1)
-    unit_d = np.stack([np.cos(xi), -np.sin(xi)], axis=1)
-    unit_h = np.stack([np.sin(th), np.cos(th)], axis=1)
-    unit_hd = np.stack([np.cos(th), -np.sin(th)], axis=1)
-    vel = u[:, 2:3] * e + length * dxi[:, None] * unit_d + h * dth[:, None] * unit_hd
-    acc = du[:, 2:3] * e + length * (ddxi[:, None] * unit_d - dxi[:, None] ** 2 * unit) \
-        + h * (ddth[:, None] * unit_hd - dth[:, None] ** 2 * unit_h)
-    return {'head_vx': vel[:, 0], 'head_vz': vel[:, 1], 'head_ax': acc[:, 0],
-            'head_az': acc[:, 1], 'head_omega': dth, 'head_alpha': ddth}
+    out = _head_kinematics(q, u, du, p[2], p[3], p[7])
+    return dict(zip(('head_vx', 'head_vz', 'head_ax', 'head_az', 'head_omega', 'head_alpha'),
+                    out.T))
+
+
+@njit(cache=True)
+def _head_kinematics(q, u, du, length, h, alpha):
+    # Compiled: it runs at every instant the simulator publishes. Components of u(a) and u'(a)
+    # written out; rows of the result: vx, vz, ax, az, omega, angular acceleration.
+    n = q.shape[0]
+    out = np.empty((n, 6))
+    ex, ez = np.cos(alpha), np.sin(alpha)
+    for i in range(n):
+        xi, th = q[i, 0], q[i, 0] + q[i, 1]
+        dxi, dth = u[i, 0], u[i, 0] + u[i, 1]
+        ddxi, ddth = du[i, 0], du[i, 0] + du[i, 1]
+        s_xi, c_xi, s_th, c_th = np.sin(xi), np.cos(xi), np.sin(th), np.cos(th)
+        out[i, 0] = u[i, 2] * ex + length * dxi * c_xi + h * dth * c_th
+        out[i, 1] = u[i, 2] * ez - length * dxi * s_xi - h * dth * s_th
+        out[i, 2] = du[i, 2] * ex + length * (ddxi * c_xi - dxi * dxi * s_xi) \
+            + h * (ddth * c_th - dth * dth * s_th)
+        out[i, 3] = du[i, 2] * ez - length * (ddxi * s_xi + dxi * dxi * c_xi) \
+            - h * (ddth * s_th + dth * dth * c_th)
+        out[i, 4] = dth
+        out[i, 5] = ddth
+    return out
 
 
 def energy(x, p):

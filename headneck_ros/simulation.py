@@ -51,6 +51,7 @@ class Simulation:
         self._p = model.kernel_parameters(self.run.model)
         self.steps = 0
         self.fallbacks = 0
+        self.non_finite_fallbacks = 0
         self.reset()
         # After reset(), which drops loads: the constructor's loads apply from t = 0.
         self._loads = list(loads)
@@ -99,14 +100,16 @@ class Simulation:
         times = np.asarray(times, dtype=float)
         self._prune()
         compiled = self.compiled()
-        t_stop, x_stop, x, du, outcome, steps, fallbacks, h_min, h_max = propagate(
-            self._p, compiled, self.run.solver, self.x, self.t, t_target, times)
-        self.steps += steps
-        self.fallbacks += fallbacks
-        if outcome is Outcome.SUCCESS:
-            self.t, self.x = float(t_stop), x_stop
+        span = propagate(self._p, compiled, self.run.solver, self.x, self.t, t_target, times)
+        self.steps += span.steps
+        self.fallbacks += span.fallbacks
+        self.non_finite_fallbacks += span.non_finite_fallbacks
+        if span.outcome is Outcome.SUCCESS:
+            self.t, self.x = float(span.t_stop), span.x_stop
+        x, du = span.x, span.du
         t = times[:x.shape[0]]
         kin = model.head_kinematics(x[:, :3], x[:, 3:], du, self._p)
         return Result(t, x, du, kin, self.run.solver.method,
-                      joint_efforts(self._p, compiled, t, x), outcome, steps, fallbacks,
-                      h_min, h_max)
+                      joint_efforts(self._p, compiled, t, x), span.outcome, span.steps,
+                      span.fallbacks, span.h_min, span.h_max,
+                      {'non_finite_fallbacks': span.non_finite_fallbacks})

@@ -21,6 +21,7 @@ the result, never an exception, a hang or a silent NaN: the samples end where th
 
 from dataclasses import dataclass, field
 import enum
+from typing import NamedTuple
 
 from headneck_ros import dtm, model
 from headneck_ros.loads import ACTIVATION, channel_values, compile_loads
@@ -84,27 +85,39 @@ def sample_times(t_end, rate, t0=0.0):
 
 def joint_efforts(p, compiled, t, x):
     """Joint torques/force -K (q - q0) - D u with activation (paper eq. 18), shape (n, 3)."""
-    act = channel_values(compiled, ACTIVATION, t)[:, None]
-    k = p[9:12] + act * np.concatenate([p[18:20], [0.0]])
-    d = p[12:15] + act * np.concatenate([p[20:22], [0.0]])
-    return -k * (x[:, :3] - p[15:18]) - d * x[:, 3:]
+    effort = -p[9:12] * (x[:, :3] - p[15:18]) - p[12:15] * x[:, 3:]
+    if np.any(compiled.pieces[:, 0] == ACTIVATION):
+        act = channel_values(compiled, ACTIVATION, t)[:, None]
+        effort[:, :2] -= act * (p[18:20] * (x[:, :2] - p[15:17]) + p[20:22] * x[:, 3:5])
+    return effort
+
+
+class Span(NamedTuple):
+    """One kernel run: where it stopped, the samples, and its counters."""
+
+    t_stop: float
+    x_stop: np.ndarray
+    x: np.ndarray
+    du: np.ndarray
+    outcome: Outcome
+    steps: int
+    fallbacks: int
+    non_finite_fallbacks: int  # fallbacks for non-finite coefficients; the rest: h < min_step
+    h_min: float
+    h_max: float
 
 
 def propagate(p, compiled, opts, x0, t0, t_end, t):
-    """
-    Run the compiled DTM or RK4 kernel from (t0, x0) to t_end with output at ``t``.
-
-    Returns (t_stop, x_stop, out_x, out_a, outcome, steps, fallbacks, h_min, h_max).
-    """
+    """Run the compiled DTM or RK4 kernel from (t0, x0) to t_end with output at ``t``."""
     out_x = np.full((t.size, 6), np.nan)
     out_a = np.full((t.size, 3), np.nan)
-    t_stop, x_stop, outcome, steps, fallbacks, written, h_min, h_max = dtm.propagate(
-        np.asarray(x0, dtype=float), float(t0), float(t_end), t,
-        0 if opts.method == 'dtm' else 1, dtm.order_for(opts.tolerance), p,
-        compiled.pieces, compiled.points, compiled.breaks, opts.max_step, opts.min_step,
-        opts.rk4_step, opts.max_steps, out_x, out_a)
-    return t_stop, x_stop, out_x[:written], out_a[:written], Outcome(outcome), steps, \
-        fallbacks, h_min, h_max
+    t_stop, x_stop, outcome, steps, fallbacks, written, h_min, h_max, non_finite = \
+        dtm.propagate(np.asarray(x0, dtype=float), float(t0), float(t_end), t,
+                      0 if opts.method == 'dtm' else 1, dtm.order_for(opts.tolerance), p,
+                      compiled.pieces, compiled.points, compiled.breaks, opts.max_step,
+                      opts.min_step, opts.rk4_step, opts.max_steps, out_x, out_a)
+    return Span(t_stop, x_stop, out_x[:written], out_a[:written], Outcome(outcome), steps,
+                fallbacks, non_finite, h_min, h_max)
 
 
 def _kernel(run, loads, t, method):
@@ -112,13 +125,14 @@ def _kernel(run, loads, t, method):
     compiled = compile_loads(loads, p[3])
     opts = run.solver
     x0 = np.array([*run.initial.position, *run.initial.velocity])
-    t_stop, _, x, du, outcome, steps, fallbacks, h_min, h_max = propagate(
-        p, compiled, opts, x0, t[0], t[-1], t)
+    span = propagate(p, compiled, opts, x0, t[0], t[-1], t)
+    x, du = span.x, span.du
     if t.size and t[0] == t[-1]:
         x, du = x0[None, :], model.rhs(t[0], x0, p, compiled)[None, 3:]
     info = {'order': dtm.order_for(opts.tolerance) if method == 'dtm' else 4,
-            't_stop': t_stop}
-    return p, compiled, x, du, outcome, steps, fallbacks, h_min, h_max, info
+            't_stop': span.t_stop, 'non_finite_fallbacks': span.non_finite_fallbacks}
+    return p, compiled, x, du, span.outcome, span.steps, span.fallbacks, span.h_min, \
+        span.h_max, info
 
 
 def _scipy(run, loads, t):

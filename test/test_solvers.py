@@ -97,6 +97,8 @@ def test_rk4_fallback_is_counted_and_accurate(dop853, min_step):
     result = solvers.solve(_run(m, min_step=min_step, rk4_step=1e-4), case_loads, 0.3, 1000.0)
     assert result.success
     assert result.fallbacks > 0
+    # The cause is the step estimate, not non-finite coefficients.
+    assert result.info['non_finite_fallbacks'] == 0
     ref = dop853['half_sine']
     assert np.max(np.abs(result.x - ref.x)) < 1e-7
     if min_step < 0.01:
@@ -113,6 +115,9 @@ def test_non_finite_state_is_reported(method):
         result = solvers.solve(_run(method=method), [impact], 0.3, 1000.0)
     assert result.outcome is solvers.Outcome.NON_FINITE
     assert not result.success
+    if method == 'dtm':
+        # The DTM step at the pulse had non-finite coefficients: its RK4 fallback says why.
+        assert result.info['non_finite_fallbacks'] >= 1
     # Samples end where the solution did: before the pulse (t = 0.05 s), all finite.
     assert 0 < result.t.size <= 51
     assert result.t[-1] <= impact.start

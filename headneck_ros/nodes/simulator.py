@@ -426,10 +426,11 @@ class Simulator(Node):
         result = self.sim.advance(t_target, times)
         if self.sim.fallbacks and not self._fallback_logged:
             self._fallback_logged = True
+            cause = ('non-finite Taylor coefficients' if self.sim.non_finite_fallbacks else
+                     f'a step estimate below solver.min_step={self.run.solver.min_step:g} s')
             self.get_logger().warning(
-                f'DTM fell back to RK4 at t = {self.sim.t:.6f} s: a step estimate below '
-                f'solver.min_step={self.run.solver.min_step:g} s or non-finite Taylor '
-                'coefficients (counted in diagnostics; logged once)')
+                f'DTM fell back to RK4 before t = {self.sim.t:.6f} s: {cause} (counted in '
+                'diagnostics; logged once)')
         if result.outcome is not Outcome.SUCCESS:
             self.failed = f'{result.outcome.name} at t = {self.sim.t:.6f} s'
             self.get_logger().error(f'integration stopped: {self.failed}; call ~/reset')
@@ -491,8 +492,9 @@ class Simulator(Node):
             'paused': str(self.paused).lower(), 'publish_rate_hz': f'{rate:.1f}',
             'real_time_factor': f'{self.cfg["real_time_factor"]:g}',
             'instants_published': str(self.published), 'dtm_steps': str(self.sim.steps),
-            'rk4_fallbacks': str(self.sim.fallbacks), 'holds': str(self.holds),
-            'input_timeouts': str(self.timeouts), 'lag_resets': str(self.lag_resets),
+            'rk4_fallbacks': str(self.sim.fallbacks),
+            'rk4_fallbacks_non_finite': str(self.sim.non_finite_fallbacks),
+            'holds': str(self.holds), 'input_timeouts': str(self.timeouts), 'lag_resets': str(self.lag_resets),
             'rejected': str(sum(self.rejected.values())),
         }
         values.update({f'rejected_{kind}': str(n) for kind, n in self.rejected.items()})
