@@ -494,7 +494,8 @@ class Simulator(Node):
             'instants_published': str(self.published), 'dtm_steps': str(self.sim.steps),
             'rk4_fallbacks': str(self.sim.fallbacks),
             'rk4_fallbacks_non_finite': str(self.sim.non_finite_fallbacks),
-            'holds': str(self.holds), 'input_timeouts': str(self.timeouts), 'lag_resets': str(self.lag_resets),
+            'holds': str(self.holds), 'input_timeouts': str(self.timeouts),
+            'lag_resets': str(self.lag_resets),
             'rejected': str(sum(self.rejected.values())),
         }
         values.update({f'rejected_{kind}': str(n) for kind, n in self.rejected.items()})
