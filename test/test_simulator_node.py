@@ -20,20 +20,21 @@ stamps and values, never on wall-clock speed.
 """
 
 import math
+import subprocess
+import sys
 import time
 
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import AccelStamped, TwistStamped, WrenchStamped
 from headneck_ros.loads import Impact, SampledWrench
 from headneck_ros.nodes import qos
-from headneck_ros.nodes.simulator import (
-    clock_template, joint_state_template, vector6_template)
+from headneck_ros.nodes.templates import clock_template, joint_state_template, vector6_template
 from headneck_ros.params import InitialState, RunParams
 from headneck_ros.solvers import JOINT_NAMES, solve
 import numpy as np
 import pytest
 from rclpy.serialization import deserialize_message
-from ros_helpers import domain_id, Follower, NodeProcess, stamp_ns
+from ros_helpers import domain_id, Follower, NodeProcess, REPO, ros_env, stamp_ns
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_srvs.srv import SetBool, Trigger
@@ -329,3 +330,40 @@ def test_bad_inputs_are_rejected_counted_and_change_nothing(graph):
     msgs = follower.take('joint_states')
     assert msgs and all(not any(m.position) and not any(m.velocity) for m in msgs)
     assert sim.proc.poll() is None
+
+
+def test_params_file_sets_the_model_and_node_parameters(tmp_path):
+    """``--ros-args --params-file config/headneck.yaml`` plus an override file, as ros2 run."""
+    override = tmp_path / 'override.yaml'
+    override.write_text('simulator:\n  ros__parameters:\n    publish_rate: 250.0\n'
+                        '    model:\n      head_mass: 5.5\n      stiffness: [30, 8, 0]\n')
+    domain = domain_id(5)
+    sim = NodeProcess('headneck_ros.nodes.simulator',
+                      ['--ros-args', '--params-file', f'{REPO}/config/headneck.yaml',
+                       '--params-file', str(override)], domain, tmp_path / 'simulator.log')
+    follower = Follower(domain, 'params_follower')
+    try:
+        follower.subscribe(JointState, 'joint_states', qos.STREAM)
+        values = follower.get_parameters('simulator', ['model.head_mass', 'model.stiffness',
+                                                       'model.neck_length', 'publish_rate'])
+        assert values is not None, sim.log()
+        assert values[0] == 5.5 and list(values[1]) == [30, 8, 0]
+        assert values[2] == 0.12 and values[3] == 250.0
+        assert follower.wait_for(lambda: len(follower.peek('joint_states')) > 20, 20)
+        stamps = np.array([stamp_ns(m.header.stamp) for m in follower.peek('joint_states')])
+        assert np.all(np.diff(stamps) == 4 * MS)
+    finally:
+        follower.close()
+        assert sim.stop() == 0, sim.log()
+
+
+def test_bad_params_file_is_one_line_error(tmp_path):
+    bad = tmp_path / 'bad.yaml'
+    bad.write_text('simulator:\n  ros__parameters:\n    model:\n      head_mass: -4.0\n')
+    run = subprocess.run([sys.executable, '-m', 'headneck_ros.nodes.simulator', '--ros-args',
+                          '--params-file', str(bad)], env=ros_env(domain_id(6)),
+                         capture_output=True, text=True, timeout=60)
+    assert run.returncode == 2
+    assert 'Traceback' not in run.stderr
+    errors = [line for line in run.stderr.splitlines() if 'error' in line]
+    assert len(errors) == 1 and 'model.head_mass' in errors[0], run.stderr
