@@ -192,6 +192,20 @@ def _head_kinematics(q, u, du, length, h, alpha):
     return out
 
 
+def linkage_points(q, p):
+    """
+    Return the torso joint, head-neck joint and head COM of q (3,) as (x, z) pairs, m.
+
+    DESIGN.md section 1: chi e, chi e + L u(xi), chi e + L u(xi) + h u(xi + psi).
+    """
+    length, h, alpha = p[2], p[3], p[7]
+    xi, th = q[0], q[0] + q[1]
+    base = (q[2] * np.cos(alpha), q[2] * np.sin(alpha))
+    joint = (base[0] + length * np.sin(xi), base[1] + length * np.cos(xi))
+    head = (joint[0] + h * np.sin(th), joint[1] + h * np.cos(th))
+    return base, joint, head
+
+
 def energy(x, p):
     """Kinetic + gravity + joint-spring energy of the state(s) x, (6,) or (n, 6)."""
     x = np.atleast_2d(x)

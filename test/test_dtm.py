@@ -28,7 +28,7 @@ Tests of the compiled DTM and RK4 kernels (DESIGN.md section 4).
 from dataclasses import replace
 import math
 
-from headneck_ros import dtm, loads, model, solvers
+from headneck_ros import dtm, loads, model, rk4, solvers
 from headneck_ros.params import InitialState, ModelParams, RunParams, SolverOptions
 import numpy as np
 import pytest
@@ -46,8 +46,8 @@ def _kernel_rhs(x, t, p, compiled):
     w = np.zeros((16 + 2 * compiled.points.shape[0], n + 1))
     f = np.zeros((compiled.n_channels, n + 1))
     dx = np.empty(6)
-    dtm._rhs(np.asarray(x, dtype=float), t, False, p, compiled.pieces, compiled.points, q, u,
-             w, f, dx)
+    rk4.rhs(np.asarray(x, dtype=float), t, False, p, compiled.pieces, compiled.points, q, u,
+            w, f, dx)
     return dx
 
 

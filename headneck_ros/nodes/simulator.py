@@ -94,11 +94,12 @@ import sys
 import time
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from geometry_msgs.msg import AccelStamped, Point, TwistStamped, WrenchStamped
-from headneck_ros import loads as loads_mod
+from geometry_msgs.msg import AccelStamped, TwistStamped, WrenchStamped
+from headneck_ros import loads as loads_mod, model
 from headneck_ros.errors import HeadneckError
 from headneck_ros.input_streams import InputStream, parse_frame, Rejected
 from headneck_ros.nodes import qos
+from headneck_ros.nodes.markers import linkage_markers
 from headneck_ros.nodes.ros_params import node_descriptor, plain, run_defaults, run_descriptor
 from headneck_ros.nodes.runner import spin
 from headneck_ros.nodes.templates import clock_template, joint_state_template, vector6_template
@@ -111,7 +112,7 @@ from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_srvs.srv import SetBool, Trigger
-from visualization_msgs.msg import Marker, MarkerArray
+from visualization_msgs.msg import MarkerArray
 
 FAST_BATCH = 100            # instants per tick at real_time_factor 0
 PACED_BATCH = 50            # most instants one tick publishes when catching up
@@ -506,30 +507,10 @@ class Simulator(Node):
         self._pub_diag.publish(msg)
 
     def _publish_markers(self):
-        """Publish the linkage for RViz: torso joint, head-neck joint, head COM (DESIGN.md 1)."""
+        """Publish the linkage for RViz at the last published instant."""
         q, ns = self._last_row
-        xi, psi, chi = q
-        m = self.run.model
-        _, h, _ = m.head_with_load()
-        ex, ez = math.cos(m.torso_axis_angle), math.sin(m.torso_axis_angle)
-        base = (chi * ex, chi * ez)
-        joint = (base[0] + m.neck_length * math.sin(xi), base[1] + m.neck_length * math.cos(xi))
-        head = (joint[0] + h * math.sin(xi + psi), joint[1] + h * math.cos(xi + psi))
-        sec, nsec = divmod(ns, 1_000_000_000)
-        line = Marker(type=Marker.LINE_STRIP, action=Marker.ADD, id=0, ns='headneck')
-        line.points = [Point(x=p[0], z=p[1]) for p in (base, joint, head)]
-        line.scale.x = 0.02
-        line.color.r, line.color.g, line.color.b, line.color.a = 0.2, 0.6, 1.0, 1.0
-        sphere = Marker(type=Marker.SPHERE, action=Marker.ADD, id=1, ns='headneck')
-        sphere.pose.position = Point(x=head[0], z=head[1])
-        sphere.pose.orientation.w = 1.0
-        sphere.scale.x = sphere.scale.y = sphere.scale.z = 0.18
-        sphere.color.r, sphere.color.g, sphere.color.b, sphere.color.a = 1.0, 0.8, 0.6, 0.9
-        for marker in (line, sphere):
-            marker.header.frame_id = 'world'
-            marker.header.stamp.sec, marker.header.stamp.nanosec = sec, nsec
-            marker.pose.orientation.w = 1.0
-        self._pub_markers.publish(MarkerArray(markers=[line, sphere]))
+        self._pub_markers.publish(linkage_markers(model.linkage_points(q, self.sim.parameters),
+                                                  ns))
 
 
 def main(args=None):
