@@ -23,6 +23,8 @@ are those of the simulator node's docstring ("Input timing").
 import math
 import time
 
+from headneck_ros.solvers import JOINT_NAMES
+
 FRAMES = ('world', 'head')
 
 
@@ -56,6 +58,8 @@ class InputStream:
     @property
     def is_open(self):
         """Return False once a zero sample follows a non-zero one: the signal has ended."""
+        if not self.values:
+            return True
         return any(v != 0.0 for v in self.values[-1]) or not self.seen_nonzero
 
     def flush(self, sim):
@@ -84,3 +88,52 @@ def parse_frame(frame_id):
     if not (math.isfinite(d) and math.isfinite(r)):
         raise Rejected('non_finite', 'header.frame_id', f'{frame_id!r}: point is not finite')
     return frame, (d, r)
+
+
+def wrench_values(force, torque, max_force, max_moment):
+    """
+    Return (fx, fz, my) of a ~/wrench message's force and torque (x, y, z), or raise Rejected.
+
+    Every component must be finite; the in-plane ones within the limits (N, N m).
+    """
+    for prefix, vector in (('force', force), ('torque', torque)):
+        for axis, value in zip('xyz', vector):
+            if not math.isfinite(value):
+                raise Rejected('non_finite', f'wrench.{prefix}.{axis}', f'{value} is not finite')
+    for field, value, name, limit in (('force.x', force[0], 'max_force', max_force),
+                                      ('force.z', force[2], 'max_force', max_force),
+                                      ('torque.y', torque[1], 'max_moment', max_moment)):
+        if abs(value) > limit:
+            raise Rejected('limit', f'wrench.{field}', f'|{value:g}| exceeds {name}={limit:g}')
+    return (force[0], force[2], torque[1])
+
+
+def effort_values(names, effort, position, velocity, max_effort):
+    """
+    Return the generalized forcing (3,) of a ~/effort JointState's fields, or raise Rejected.
+
+    Efforts are by joint name (JOINT_NAMES, each at most once); joints not named are zero.
+    position and velocity may be empty or as long as the names, and finite.
+    """
+    if len(effort) != len(names):
+        raise Rejected('length', 'effort', f'{len(effort)} values for {len(names)} names')
+    for field, values in (('position', position), ('velocity', velocity)):
+        if len(values) not in (0, len(names)):
+            raise Rejected('length', field, f'{len(values)} values for {len(names)} names')
+    out = [0.0, 0.0, 0.0]
+    for name, value in zip(names, effort):
+        if name not in JOINT_NAMES:
+            raise Rejected('joint_name', 'name',
+                           f'{name!r} is not one of {", ".join(JOINT_NAMES)}')
+        if names.count(name) > 1:
+            raise Rejected('joint_name', 'name', f'{name!r} appears twice')
+        if not math.isfinite(value):
+            raise Rejected('non_finite', f'effort[{name}]', f'{value} is not finite')
+        if abs(value) > max_effort:
+            raise Rejected('limit', f'effort[{name}]',
+                           f'|{value:g}| exceeds max_effort={max_effort:g}')
+        out[JOINT_NAMES.index(name)] = float(value)
+    for field, values in (('position', position), ('velocity', velocity)):
+        if not all(math.isfinite(v) for v in values):
+            raise Rejected('non_finite', field, 'contains NaN or inf')
+    return tuple(out)

@@ -97,7 +97,8 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import AccelStamped, TwistStamped, WrenchStamped
 from headneck_ros import loads as loads_mod, model
 from headneck_ros.errors import HeadneckError
-from headneck_ros.input_streams import InputStream, parse_frame, Rejected
+from headneck_ros.input_streams import (
+    effort_values, InputStream, parse_frame, Rejected, wrench_values)
 from headneck_ros.nodes import qos
 from headneck_ros.nodes.markers import linkage_markers
 from headneck_ros.nodes.ros_params import node_descriptor, plain, run_defaults, run_descriptor
@@ -105,7 +106,7 @@ from headneck_ros.nodes.runner import spin
 from headneck_ros.nodes.templates import clock_template, joint_state_template, vector6_template
 from headneck_ros.params import from_flat
 from headneck_ros.simulation import Simulation
-from headneck_ros.solvers import JOINT_NAMES, Outcome
+from headneck_ros.solvers import Outcome
 import numpy as np
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.node import Node
@@ -296,49 +297,19 @@ class Simulator(Node):
     def _on_wrench(self, msg):
         try:
             f, m = msg.wrench.force, msg.wrench.torque
-            for field, value in (('force.x', f.x), ('force.y', f.y), ('force.z', f.z),
-                                 ('torque.x', m.x), ('torque.y', m.y), ('torque.z', m.z)):
-                if not math.isfinite(value):
-                    raise Rejected('non_finite', f'wrench.{field}', f'{value} is not finite')
-            for field, value, limit in (('force.x', f.x, 'max_force'),
-                                        ('force.z', f.z, 'max_force'),
-                                        ('torque.y', m.y, 'max_moment')):
-                if abs(value) > self.cfg[limit]:
-                    raise Rejected('limit', f'wrench.{field}',
-                                   f'|{value:g}| exceeds {limit}={self.cfg[limit]:g}')
+            value = wrench_values((f.x, f.y, f.z), (m.x, m.y, m.z), self.cfg['max_force'],
+                                  self.cfg['max_moment'])
             frame, point = parse_frame(msg.header.frame_id)
-            self._add_sample(('wrench', frame, point), msg.header.stamp, (f.x, f.z, m.y),
+            self._add_sample(('wrench', frame, point), msg.header.stamp, value,
                              lambda t, v: loads_mod.SampledWrench(t, v, point, frame))
         except Rejected as error:
             self._reject(error)
 
     def _on_effort(self, msg):
         try:
-            names, effort = list(msg.name), list(msg.effort)
-            if len(effort) != len(names):
-                raise Rejected('length', 'effort', f'{len(effort)} values for {len(names)} names')
-            for field in ('position', 'velocity'):
-                size = len(getattr(msg, field))
-                if size not in (0, len(names)):
-                    raise Rejected('length', field, f'{size} values for {len(names)} names')
-            values = [0.0, 0.0, 0.0]
-            for name, value in zip(names, effort):
-                if name not in JOINT_NAMES:
-                    raise Rejected('joint_name', 'name',
-                                   f'{name!r} is not one of {", ".join(JOINT_NAMES)}')
-                if names.count(name) > 1:
-                    raise Rejected('joint_name', 'name', f'{name!r} appears twice')
-                if not math.isfinite(value):
-                    raise Rejected('non_finite', f'effort[{name}]', f'{value} is not finite')
-                if abs(value) > self.cfg['max_effort']:
-                    raise Rejected('limit', f'effort[{name}]',
-                                   f'|{value:g}| exceeds max_effort={self.cfg["max_effort"]:g}')
-                values[JOINT_NAMES.index(name)] = float(value)
-            for field in ('position', 'velocity'):
-                if not all(math.isfinite(v) for v in getattr(msg, field)):
-                    raise Rejected('non_finite', field, 'contains NaN or inf')
-            self._add_sample(('effort',), msg.header.stamp, tuple(values),
-                             loads_mod.SampledEffort)
+            value = effort_values(list(msg.name), list(msg.effort), list(msg.position),
+                                  list(msg.velocity), self.cfg['max_effort'])
+            self._add_sample(('effort',), msg.header.stamp, value, loads_mod.SampledEffort)
         except Rejected as error:
             self._reject(error)
 
