@@ -334,15 +334,25 @@ def compile_loads(loads, head_com):
     return CompiledLoads(pieces, np.array(points, dtype=float).reshape(-1, 3), breaks)
 
 
+def piece_values(piece, t, include_end=False):
+    """
+    Evaluate one piece (start, end, kind, c0, c1, c2, c3) at the times ``t``, vectorised.
+
+    Zero outside [start, end), or outside [start, end] with ``include_end`` (the left limit at
+    the end of a pulse).
+    """
+    start, end, kind, c0, c1, c2, c3 = piece
+    t = np.asarray(t, dtype=float)
+    s = t - start
+    active = (t >= start) & ((t <= end) if include_end else (t < end))
+    value = c0 + s * (c1 + s * (c2 + s * c3)) if kind == POLY else c0 * np.sin(c1 * s + c2)
+    return np.where(active, value, 0.0)
+
+
 def channel_values(compiled, channel, t):
     """Evaluate input ``channel`` of CompiledLoads at the times ``t`` (n,), vectorised."""
-    t = np.asarray(t, dtype=float)
-    out = np.zeros(t.shape)
-    for ch, start, end, kind, c0, c1, c2, c3 in compiled.pieces:
-        if int(ch) != channel:
-            continue
-        s = t - start
-        active = (t >= start) & (t < end)
-        value = c0 + s * (c1 + s * (c2 + s * c3)) if kind == POLY else c0 * np.sin(c1 * s + c2)
-        out += np.where(active, value, 0.0)
+    out = np.zeros(np.shape(t))
+    for row in compiled.pieces:
+        if int(row[0]) == channel:
+            out += piece_values(row[1:], t)
     return out

@@ -22,10 +22,10 @@ import math
 import time
 
 from geometry_msgs.msg import WrenchStamped
+from headneck_ros.input_streams import Rejected
+from headneck_ros.load_commands import impact_samples, parse_overrides
 from headneck_ros.loads import Impact, SampledEffort
 from headneck_ros.nodes import qos
-from headneck_ros.nodes.load_input import impact_samples, parse_overrides
-from headneck_ros.nodes.simulator import Rejected
 from headneck_ros.params import RunParams
 from headneck_ros.solvers import solve
 import numpy as np

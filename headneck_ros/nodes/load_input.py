@@ -54,13 +54,13 @@ is rejected with one warning naming the field and the reason and changes nothing
 """
 
 import math
-import re
 import struct
 import sys
 
 from geometry_msgs.msg import WrenchStamped
 from headneck_ros.errors import LoadError
 from headneck_ros.input_streams import Rejected
+from headneck_ros.load_commands import finite, impact_samples, NS, parse_overrides, to_stamp
 from headneck_ros.loads import COORDINATES, FourierForcing, Impact, SHAPES
 from headneck_ros.nodes import qos
 from headneck_ros.nodes.ros_params import node_descriptor, plain
@@ -74,7 +74,6 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64, Float64MultiArray
 from std_srvs.srv import Trigger
 
-NS = 1_000_000_000
 FORCING_PERIOD = 0.05   # wall s between forcing sample batches
 # A burst is sent in chunks: Fast DDS's shared-memory port queue holds 512 messages, and a
 # message dropped there is only repaired at the next reliable heartbeat (about 3 s later).
@@ -98,106 +97,6 @@ PARAMETERS = {
 }
 
 USAGE = __doc__.split('Topics\n------', 1)[1].strip()
-
-
-def _to_stamp(ns):
-    return divmod(int(ns), NS)
-
-
-def _finite(field, *values):
-    for value in values:
-        if not math.isfinite(value):
-            raise Rejected('non_finite', field, f'{value} is not finite')
-
-
-def parse_overrides(frame_id, defaults):
-    """
-    Return the impact settings of ``defaults`` updated by a header.frame_id override.
-
-    Parameters
-    ----------
-    frame_id : str
-        ``''``, ``'world'``, ``'head'`` or ``key=value`` tokens (frame, point, shape, duration).
-    defaults : dict
-        {'frame', 'point', 'shape', 'duration'} from the parameters.
-
-    Returns
-    -------
-    dict
-        The settings for this command.
-
-    """
-    out = dict(defaults)
-    text = frame_id.strip()
-    if not text:
-        return out
-    if text in ('world', 'head'):
-        out['frame'] = text
-        return out
-    for token in re.split(r'[;\s]+', text):
-        key, sep, value = token.partition('=')
-        if not sep or key not in ('frame', 'point', 'shape', 'duration'):
-            raise Rejected('frame', 'header.frame_id',
-                           f'{token!r}: expected world, head or frame=/point=/shape=/duration=')
-        if key == 'point':
-            try:
-                out['point'] = tuple(float(v) for v in value.split(','))
-            except ValueError:
-                raise Rejected('frame', 'header.frame_id', f'point={value!r}: d,r in m') from None
-        elif key == 'duration':
-            try:
-                out['duration'] = float(value)
-            except ValueError:
-                raise Rejected('frame', 'header.frame_id', f'duration={value!r}: s') from None
-        else:
-            out[key] = value
-    return out
-
-
-def impact_samples(impact, start_ns, period_ns):
-    """
-    Return (stamps ns (n,), values (n, 3)) sampling ``impact`` from its start to its end.
-
-    Parameters
-    ----------
-    impact : headneck_ros.loads.Impact
-        The pulse, with ``start = 0`` (times are relative to ``start_ns``).
-    start_ns : int
-        Stamp of the pulse start on the simulation clock.
-    period_ns : int
-        Sample spacing.
-
-    Returns
-    -------
-    tuple
-        Integer stamps and the fx, fz, my values; the last value is the left limit at the end
-        and the profile ends at zero (a 1 ns ramp after a non-zero end).
-
-    """
-    dur_ns = int(round(impact.duration * NS))
-    offsets = set(range(0, dur_ns, period_ns)) | {dur_ns}
-    for _, piece in impact.pieces():
-        offsets |= {int(round(piece[0] * NS)), int(round(piece[1] * NS))}
-    offsets = np.array(sorted(o for o in offsets if 0 <= o <= dur_ns), dtype=np.int64)
-    s = offsets * 1e-9
-    end = impact.duration
-    values = np.zeros((s.size, 3))
-    for comp, (p_start, p_end, kind, c0, c1, c2, c3) in impact.pieces():
-        # Inclusive at the pulse end (the left limit there), half-open elsewhere (loads.py).
-        active = ((s >= p_start) & (s < p_end)) | ((s == p_end) & (p_end == end))
-        u = s - p_start
-        if kind == 0:
-            val = c0 + u * (c1 + u * (c2 + u * c3))
-        else:
-            val = c0 * np.sin(c1 * u + c2)
-        values[:, comp] += np.where(active, val, 0.0)
-    peak = max(abs(v) for v in (*impact.force, impact.moment))
-    values[np.abs(values) < 1e-12 * peak] = 0.0
-    stamps = start_ns + offsets
-    if np.any(values[-1] != 0.0):
-        stamps = np.append(stamps, stamps[-1] + 1)
-        values = np.vstack([values, np.zeros(3)])
-    return stamps, values
 
 
 class LoadInput(Node):
@@ -263,7 +162,7 @@ class LoadInput(Node):
 
     def _on_impact(self, msg):
         f, m = msg.wrench.force, msg.wrench.torque
-        _finite('wrench', f.x, f.y, f.z, m.x, m.y, m.z)
+        finite('wrench', f.x, f.y, f.z, m.x, m.y, m.z)
         point = self.cfg['point']
         settings = parse_overrides(msg.header.frame_id, {
             'frame': self.cfg['frame'], 'shape': self.cfg['shape'],
@@ -282,7 +181,7 @@ class LoadInput(Node):
             f'{impact.frame}@{impact.point[0]!r},{impact.point[1]!r}'
         buf, stamp_at, data_at = vector6_template(frame)
         for ns, (fx, fz, my) in zip(stamps.tolist(), values.tolist()):
-            struct.pack_into('<iI', buf, stamp_at, *_to_stamp(ns))
+            struct.pack_into('<iI', buf, stamp_at, *to_stamp(ns))
             struct.pack_into('<6d', buf, data_at, fx, 0.0, fz, 0.0, my, 0.0)
             self._queue.append(bytes(buf))
         self._drain()
@@ -306,7 +205,7 @@ class LoadInput(Node):
 
     def _on_forcing(self, msg):
         data = list(msg.data)
-        _finite('data', *data)
+        finite('data', *data)
         if not data:
             self._stop_forcing()
             self.get_logger().info('forcing stopped')
@@ -338,7 +237,7 @@ class LoadInput(Node):
     def _publish_effort(self, joint, stamps, values):
         msg = JointState(name=[joint])
         for ns, value in zip(stamps, values):
-            msg.header.stamp.sec, msg.header.stamp.nanosec = _to_stamp(ns)
+            msg.header.stamp.sec, msg.header.stamp.nanosec = to_stamp(ns)
             msg.effort = [float(value)]
             self._effort.publish(msg)
 
@@ -382,7 +281,7 @@ class LoadInput(Node):
 
     def _on_activation(self, msg):
         level = msg.data
-        _finite('data', level)
+        finite('data', level)
         if not 0.0 <= level <= 1.0:
             raise Rejected('value', 'data', f'activation {level:g} must be in [0, 1]')
         self._set_simulator([Parameter('activation', value=float(level))],
@@ -390,7 +289,7 @@ class LoadInput(Node):
 
     def _on_head_load(self, msg):
         data = list(msg.data)
-        _finite('data', *data)
+        finite('data', *data)
         if len(data) not in (1, 2):
             raise Rejected('length', 'data', f'{len(data)} values: expected [mass] or '
                                              '[mass, offset]')
