@@ -37,6 +37,7 @@ The quantities and their sources (conventions of the package, README "Topics"):
 from dataclasses import dataclass, field
 
 from headneck_ros import metrics
+from headneck_ros.plots import plot_histories
 import numpy as np
 
 # Table 1 of the paper (DESIGN.md section 1), used when a bag stores no parameters.
@@ -377,25 +378,9 @@ def plot(bags, labels, out):
         PNG file to write (matplotlib Agg backend).
 
     """
-    import matplotlib
-    matplotlib.use('Agg')
-    from matplotlib import pyplot
-
-    figure, axes = pyplot.subplots(3, 2, figsize=(11, 9), sharex=True)
-    try:
-        for bag, label in zip(bags, labels):
-            with np.errstate(all='ignore'):
-                q = series(bag).quantities
-            for ax, (name, title) in zip(axes.flat, PLOTS):
-                t, values = q[name]
-                ax.plot(t, values, label=label, linewidth=1.0)
-        for ax, (_, title) in zip(axes.flat, PLOTS):
-            ax.set_ylabel(title)
-            ax.grid(True, alpha=0.3)
-        for ax in axes[-1]:
-            ax.set_xlabel('t (s)')
-        axes.flat[0].legend(fontsize='small')
-        figure.tight_layout()
-        figure.savefig(out, dpi=100)
-    finally:
-        pyplot.close(figure)
+    runs = {}
+    for bag, label in zip(bags, labels):
+        with np.errstate(all='ignore'):
+            q = series(bag).quantities
+        runs[label] = {title: q[name] for name, title in PLOTS}
+    plot_histories(out, runs, columns=2)

@@ -65,28 +65,3 @@ def format_table(name, t, dtm, rk4):
         lines.append(f'{ti:6.2f} {a:16.8f} {b:16.8f} {a - b:14.8f}')
     lines.append(f'max |DTM - RK4| = {np.max(np.abs(dtm - rk4)):.2e}')
     return '\n'.join(lines)
-
-
-def plot_histories(path, series, title):
-    """
-    Plot time histories: ``series`` is {label: (t, {quantity: values})}, one subplot each.
-
-    Writes a PNG with matplotlib's Agg backend.
-    """
-    import matplotlib
-    matplotlib.use('Agg')
-    import matplotlib.pyplot as plt
-
-    quantities = list(next(iter(series.values()))[1])
-    fig, axes = plt.subplots(len(quantities), 1, figsize=(8, 2.2 * len(quantities)),
-                             sharex=True)
-    for label, (t, values) in series.items():
-        for ax, quantity in zip(np.atleast_1d(axes), quantities):
-            ax.plot(t, values[quantity], label=label)
-            ax.set_ylabel(quantity)
-    np.atleast_1d(axes)[0].set_title(title)
-    np.atleast_1d(axes)[0].legend(loc='best', fontsize='small')
-    np.atleast_1d(axes)[-1].set_xlabel('t (s)')
-    fig.tight_layout()
-    fig.savefig(path, dpi=100)
-    plt.close(fig)

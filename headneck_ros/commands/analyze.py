@@ -134,11 +134,8 @@ def run(bags, as_json=False, plot=None, csv=None, stdout=None, stderr=None):
             except OSError as error:
                 raise HeadneckError(f'{out}: cannot write: {error.strerror or error}') from None
     if read and plot:
-        try:
-            analysis.plot(read, [f'run {i + 1}: {Path(b.path).name}'
-                                 for i, b in enumerate(read)], plot)
-        except OSError as error:
-            raise HeadneckError(f'{plot}: cannot write: {error.strerror or error}') from None
+        analysis.plot(read, [f'run {i + 1}: {Path(b.path).name}' for i, b in enumerate(read)],
+                      plot)
     return 2 if errors else 0
 
 

@@ -24,8 +24,7 @@ comparison and writes a plot: no ROS needed.
 import os
 import time
 
-from headneck_ros import loads, params, solvers, validation
-from headneck_ros.errors import HeadneckError
+from headneck_ros import loads, params, plots, solvers, validation
 import numpy as np
 
 
@@ -54,14 +53,11 @@ def offline(t_end, plot):
     diff = np.abs(results['dtm'].x - results['rk4'].x).max()
     print(f'max |DTM - RK4| over the state: {diff:.3e} '
           f'(RK4 h = {params.SolverOptions().rk4_step:g} s)')
-    series = {name.upper(): (res.t, {'xi (rad)': res.x[:, 0], 'psi (rad)': res.x[:, 1],
-                                     'chi (m)': res.x[:, 2],
-                                     'head alpha (rad/s^2)': res.kinematics['head_alpha']})
+    series = {name.upper(): {'xi (rad)': (res.t, res.x[:, 0]), 'psi (rad)': (res.t, res.x[:, 1]),
+                             'chi (m)': (res.t, res.x[:, 2]),
+                             'head alpha (rad/s^2)': (res.t, res.kinematics['head_alpha'])}
               for name, res in results.items()}
-    try:
-        validation.plot_histories(plot, series, 'Default impact: DTM and RK4')
-    except OSError as error:
-        raise HeadneckError(f'cannot write {plot}: {error.strerror}') from None
+    plots.plot_histories(plot, series, 'Default impact: DTM and RK4')
     print(f'plot: {plot}')
     return 0
 

@@ -14,8 +14,7 @@
 
 """``headneck validate``: the paper's Tables 2-4 comparison, DTM against RK4, both variants."""
 
-from headneck_ros import validation
-from headneck_ros.errors import HeadneckError
+from headneck_ros import plots, validation
 import numpy as np
 
 
@@ -36,12 +35,8 @@ def main(args):
         dense = np.linspace(0.0, 10.0, 1001)
         _, dtm_res, rk4_res = validation.compare_tables(variant, dense)
         for label, res in (('DTM', dtm_res), ('RK4', rk4_res)):
-            series[f'{variant} {label}'] = (res.t, {'xi (rad)': res.x[:, 0],
-                                                    'psi (rad)': res.x[:, 1],
-                                                    'chi (m)': res.x[:, 2]})
-    try:
-        validation.plot_histories(args.plot, series, 'Tables 2-4 case: DTM and RK4')
-    except OSError as error:
-        raise HeadneckError(f'cannot write {args.plot}: {error.strerror}') from None
+            series[f'{variant} {label}'] = {name: (res.t, res.x[:, i]) for i, name in
+                                            enumerate(('xi (rad)', 'psi (rad)', 'chi (m)'))}
+    plots.plot_histories(args.plot, series, 'Tables 2-4 case: DTM and RK4')
     print(f'\nplot: {args.plot}')
     return 0
