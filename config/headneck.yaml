@@ -20,6 +20,11 @@ simulator:
       active_damping: [1.0, 0.5]        # added D of neck, head joints at activation 1, N m s/rad
       head_load_mass: 0.0       # m_L, kg, load carried on the head (DESIGN.md section 2)
       head_load_offset: 0.15    # d_L, m along the head axis from the head-neck joint
+      # Range-of-motion stops of neck, head: -a [exp(b (q - q_max)) - exp(b (q_min - q))]
+      rom_min: [-0.75, -0.56]   # q_min, rad: extension limits (README "Range of motion")
+      rom_max: [0.70, 0.26]     # q_max, rad: flexion limits
+      rom_moment: [1.0, 1.0]    # a, N m (0 switches a stop off)
+      rom_rate: [30.0, 30.0]    # b, 1/rad
       variant: full             # full | published (paper eqs. 35-44, corrected)
     initial:
       position: [0.0, 0.0, 0.0]   # xi, psi (rad), chi (m)

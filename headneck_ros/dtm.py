@@ -28,7 +28,7 @@ import math
 
 from headneck_ros import rk4
 from headneck_ros.rk4 import NON_FINITE, STEP_LIMIT, SUCCESS  # noqa: F401 - outcome codes
-from headneck_ros.transforms import taylor
+from headneck_ros.transforms import taylor, WORK_ROWS
 from numba import njit
 import numpy as np
 
@@ -86,7 +86,7 @@ def propagate(x0, t0, t_end, samples, order, p, pieces, points, breaks, max_step
     """
     Q = np.zeros((3, order + 1))
     U = np.zeros((3, order + 1))
-    W = np.zeros((16 + 2 * points.shape[0], order + 1))
+    W = np.zeros((WORK_ROWS + 2 * points.shape[0], order + 1))
     F = np.zeros((4 + 3 * points.shape[0], order + 1))
     x = x0.copy()
     x_new = np.empty(6)

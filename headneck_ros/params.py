@@ -34,6 +34,12 @@ JOINT_NAMES = ('neck_flexion', 'head_flexion', 'torso_translation')
 of the ``joint_states`` topic), defined here once."""
 
 VARIANTS = ('full', 'published')
+
+# Default range of motion, neck and head joints (README "Range of motion" cites the sources).
+ROM_MIN = (-0.75, -0.56)
+ROM_MAX = (0.70, 0.26)
+ROM_MOMENT = (1.0, 1.0)
+ROM_RATE = (30.0, 30.0)
 METHODS = ('dtm', 'rk4', 'scipy')
 
 # The run parameters, the one place their meaning and accepted range are written (the ROS
@@ -66,6 +72,14 @@ SPEC = {
                              (0.0, 1e3, False)),
     'model.head_load_offset': ('d_L, carried mass along the head axis from the head-neck '
                                'joint, m', (-10.0, 10.0, False)),
+    'model.rom_min': ('lower end of the neck, head range of motion (extension), rad '
+                      '(DESIGN.md section 6; README "Range of motion")', ('list', 2, None)),
+    'model.rom_max': ('upper end of the neck, head range of motion (flexion), rad',
+                      ('list', 2, None)),
+    'model.rom_moment': ('a, scale of the neck, head range-of-motion stop torques, N m; 0 '
+                         'switches a stop off', ('list', 2, 0.0)),
+    'model.rom_rate': ('b, exponential rate of the neck, head stop torques, 1/rad',
+                       ('list', 2, 0.0)),
     'model.variant': ('full | published (DESIGN.md section 3)', ('choice', VARIANTS)),
     'initial.position': ('initial xi, psi (rad), chi (m)', ('list', 3, None)),
     'initial.velocity': ('initial rates: rad/s, rad/s, m/s', ('list', 3, None)),
@@ -152,10 +166,23 @@ class ModelParams:
     active_damping: tuple = (1.0, 0.5)         # neck, head joints at activation 1, N m s/rad
     head_load_mass: float = 0.0        # m_L, kg, carried on the head (DESIGN.md section 2)
     head_load_offset: float = 0.15     # d_L, m along the head axis from the head-neck joint
+    # Range-of-motion stops of the neck and head joints (DESIGN.md section 6, README "Range of
+    # motion"): tau = -a [exp(b (q - q_max)) - exp(b (q_min - q))].
+    rom_min: tuple = ROM_MIN          # rad, extension limits of neck, head
+    rom_max: tuple = ROM_MAX          # rad, flexion limits of neck, head
+    rom_moment: tuple = ROM_MOMENT    # a, N m
+    rom_rate: tuple = ROM_RATE        # b, 1/rad
     variant: str = 'full'
 
     def __post_init__(self):
         _check_fields(self, 'model')
+        for j, joint in enumerate(JOINT_NAMES[:2]):
+            if not self.rom_min[j] < self.rom_max[j]:
+                raise ParameterError('model.rom_min', list(self.rom_min),
+                                     f'below model.rom_max ({list(self.rom_max)}) for {joint}')
+            if self.rom_moment[j] > 0.0 and not self.rom_rate[j] > 0.0:
+                raise ParameterError('model.rom_rate', list(self.rom_rate),
+                                     f'> 0 where model.rom_moment > 0 ({joint})')
 
     @property
     def total_mass(self):

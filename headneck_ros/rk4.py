@@ -24,7 +24,7 @@ output (cubic Hermite on q and u). The right-hand side is the order-1 transform 
 
 import math
 
-from headneck_ros.transforms import taylor
+from headneck_ros.transforms import taylor, WORK_ROWS
 from numba import njit
 import numpy as np
 
@@ -147,7 +147,7 @@ def propagate(x0, t0, t_end, samples, p, pieces, points, breaks, max_step, rk4_s
     """
     Q = np.zeros((3, 2))
     U = np.zeros((3, 2))
-    W = np.zeros((16 + 2 * points.shape[0], 2))
+    W = np.zeros((WORK_ROWS + 2 * points.shape[0], 2))
     F = np.zeros((4 + 3 * points.shape[0], 2))
     x = x0.copy()
     x_new = np.empty(6)

@@ -50,7 +50,14 @@ P_REST = 15              # q_0, 15..17
 P_ACTIVE_STIFFNESS = 18  # K added to the neck and head joints at activation 1, 18..19
 P_ACTIVE_DAMPING = 20    # D added at activation 1, 20..21
 P_PUBLISHED = 22         # 1.0 for the published variant (diagonal M, DESIGN.md section 3)
-P_SIZE = 23
+P_ROM_MIN = 23           # q_min of the neck and head range-of-motion stops, rad, 23..24
+P_ROM_MAX = 25           # q_max of the stops, rad, 25..26
+P_ROM_MOMENT = 27        # a of the stops, N m, 27..28 (0: no stop; DESIGN.md section 6)
+P_ROM_RATE = 29          # b of the stops, 1/rad, 29..30
+P_SIZE = 31
+
+WORK_ROWS = 20
+"""Rows of the work array W of :func:`taylor` before the 2 rows of each load point."""
 
 
 @njit(cache=True)
@@ -161,6 +168,26 @@ def _sincos3(x, sx, cx, y, sy, cy, z, sz, cz, k):
     sz[k], cz[k] = az / k, -bz / k
 
 
+@njit(cache=True, inline='always')
+def _exp_pair(q, b, low, high, eh, el, k):
+    """
+    Order-k transforms of exp(b (q - high)) into eh and exp(b (low - q)) into el.
+
+    E_k = (b/k) sum_(j=1..k) j Q_j E_(k-j) for E = exp(b (q - c)) (DESIGN.md section 6); the
+    second has the rate -b.
+    """
+    if k == 0:
+        eh[0] = math.exp(b * (q[0] - high))
+        el[0] = math.exp(b * (low - q[0]))
+        return
+    sh = sl = 0.0
+    for j in range(1, k + 1):
+        sh += j * q[j] * eh[k - j]
+        sl += j * q[j] * el[k - j]
+    eh[k] = b * sh / k
+    el[k] = -b * sl / k
+
+
 _MASKED_POINTS = 21
 
 
@@ -178,7 +205,8 @@ def taylor(x, t, left, order, p, pieces, points, Q, U, W, F):
     """
     Compute the transforms Q[i, 0..order], U[i, 0..order] of q and u about t.
 
-    Shapes: x (6,), Q and U (3, order+1), W work (16 + 2 P, order+1), F (channels, order+1).
+    Shapes: x (6,), Q and U (3, order+1), W work (WORK_ROWS + 2 P, order+1), F (channels,
+    order+1).
     With order 1, U[:, 1] is du/dt: the right-hand side the RK4 steps use.
 
     Products with an input that is zero over the whole expansion (no activation, no force on a
@@ -193,6 +221,8 @@ def taylor(x, t, left, order, p, pieces, points, Q, U, W, F):
     ka0, ka1 = p[P_ACTIVE_STIFFNESS], p[P_ACTIVE_STIFFNESS + 1]
     da0, da1 = p[P_ACTIVE_DAMPING], p[P_ACTIVE_DAMPING + 1]
     published = p[P_PUBLISHED] > 0.5
+    lo0, lo1, hi0, hi1 = p[P_ROM_MIN], p[P_ROM_MIN + 1], p[P_ROM_MAX], p[P_ROM_MAX + 1]
+    am0, am1, b0, b1 = p[P_ROM_MOMENT], p[P_ROM_MOMENT + 1], p[P_ROM_RATE], p[P_ROM_RATE + 1]
     a = m_n * length / 2.0 + m_h * length
     mlh = m_h * length * h
     mh = m_h * h
@@ -206,6 +236,8 @@ def taylor(x, t, left, order, p, pieces, points, Q, U, W, F):
     # n A_n of u (the coefficients of du/dt) and the coefficients of M12, M13, M23 for the
     # terms of M(q) q'' below.
     ua0, ua1, ua2, dm12, dm13, dm23 = W[10], W[11], W[12], W[13], W[14], W[15]
+    # exp(b (q - q_max)) and exp(b (q_min - q)) of the neck and head range-of-motion stops.
+    eh0, el0, eh1, el1 = W[16], W[17], W[18], W[19]
     act = F[3]
     act_live = _live(act, order)
     n_pts = points.shape[0]
@@ -270,6 +302,14 @@ def taylor(x, t, left, order, p, pieces, points, Q, U, W, F):
         r0 -= k0 * (Q[0, k] - delta * q00) + d0 * U[0, k]
         r1 -= k1 * (Q[1, k] - delta * q01) + d1 * U[1, k]
         r2 -= k2 * (Q[2, k] - delta * q02) + d2 * U[2, k]
+        # Range-of-motion stops (DESIGN.md section 6): tau = -a [exp(b (q - q_max))
+        # - exp(b (q_min - q))]; E = exp(b (q - c)) has E_k = (b/k) sum_(j=1..k) j Q_j E_(k-j).
+        if am0 != 0.0:
+            _exp_pair(Q[0], b0, lo0, hi0, eh0, el0, k)
+            r0 -= am0 * (eh0[k] - el0[k])
+        if am1 != 0.0:
+            _exp_pair(Q[1], b1, lo1, hi1, eh1, el1, k)
+            r1 -= am1 * (eh1[k] - el1[k])
         # Muscle activation u(t) adds u K_a (q - q0) + u D_a qdot on the two neck joints.
         if act_live:
             aq0, au0, aq1, au1 = _conv4(act, Q[0], act, U[0], act, Q[1], act, U[1], k)
@@ -284,7 +324,7 @@ def taylor(x, t, left, order, p, pieces, points, Q, U, W, F):
                 continue
             live_x, live_z = (live & 1) != 0, (live & 2) != 0
             d, r = points[j, 0], points[j, 1]
-            fwx, fwz = W[16 + 2 * j], W[17 + 2 * j]
+            fwx, fwz = W[WORK_ROWS + 2 * j], W[WORK_ROWS + 1 + 2 * j]
             if points[j, 2] > 0.5:
                 # head frame axes in (x, z): x_h = (cos th, -sin th), z_h = (sin th, cos th)
                 xc, zs, xs, zc = _conv4(fx, c_th, fz, s_th, fx, s_th, fz, c_th, k)

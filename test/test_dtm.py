@@ -30,6 +30,7 @@ import math
 
 from headneck_ros import dtm, loads, model, rk4, solvers
 from headneck_ros.params import InitialState, ModelParams, RunParams, SolverOptions
+from headneck_ros.transforms import WORK_ROWS
 import numpy as np
 import pytest
 
@@ -43,7 +44,7 @@ def _kernel_rhs(x, t, p, compiled):
     n = 1
     q = np.zeros((3, n + 1))
     u = np.zeros((3, n + 1))
-    w = np.zeros((16 + 2 * compiled.points.shape[0], n + 1))
+    w = np.zeros((WORK_ROWS + 2 * compiled.points.shape[0], n + 1))
     f = np.zeros((compiled.n_channels, n + 1))
     dx = np.empty(6)
     rk4.rhs(np.asarray(x, dtype=float), t, False, p, compiled.pieces, compiled.points, q, u,
@@ -86,8 +87,11 @@ M_TOT = ModelParams().total_mass
 
 
 def _vertical(stiffness3, damping3, gravity=9.81):
+    # Linear joints (no range-of-motion stops): the head stays exactly upright, so chi obeys
+    # the closed forms below.
     return ModelParams(torso_axis_angle=math.pi / 2, gravity=gravity,
-                       stiffness=(20.0, 5.0, stiffness3), damping=(0.6, 0.3, damping3))
+                       stiffness=(20.0, 5.0, stiffness3), damping=(0.6, 0.3, damping3),
+                       rom_moment=(0.0, 0.0))
 
 
 def _check_chi(result, chi, dchi, tol=1e-10):
@@ -259,3 +263,22 @@ def test_dtm_dense_output_between_steps():
     sparse = solvers.solve(run, [loads.Impact()], 0.5, times=dense.t[::37])
     np.testing.assert_allclose(sparse.x, dense.x[::37], rtol=0, atol=1e-11)
     np.testing.assert_allclose(sparse.du, dense.du[::37], rtol=0, atol=1e-9)
+
+
+def test_exp_transform_equals_taylor_series():
+    """E_k = (b/k) sum_j j Q_j E_(k-j) (DESIGN.md section 6) is the series of exp(b(q - c))."""
+    import sympy as sm
+
+    from headneck_ros.transforms import _exp_pair
+    s = sm.symbols('s')
+    b, low, high, order = 30.0, -0.56, 0.26, 12
+    q_expr = 0.3 + 0.8 * sm.sin(2 * s) - 0.1 * s ** 2
+    q = np.array([float(sm.series(q_expr, s, 0, order + 1).removeO().coeff(s, k))
+                  for k in range(order + 1)])
+    eh, el = np.zeros(order + 1), np.zeros(order + 1)
+    for k in range(order + 1):
+        _exp_pair(q, b, low, high, eh, el, k)
+    for expr, got in ((sm.exp(b * (q_expr - high)), eh), (sm.exp(b * (low - q_expr)), el)):
+        poly = sm.series(expr, s, 0, order + 1).removeO()
+        want = np.array([float(poly.coeff(s, k)) for k in range(order + 1)])
+        np.testing.assert_allclose(got, want, rtol=1e-12, atol=1e-12 * np.abs(want).max())

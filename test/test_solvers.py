@@ -25,7 +25,7 @@ variant, is the evidence that the kernel integrates the model.
 from dataclasses import replace
 import warnings
 
-from headneck_ros import loads, solvers
+from headneck_ros import loads, model, solvers
 from headneck_ros.params import InitialState, METHODS, ModelParams, RunParams, SolverOptions
 from headneck_ros.simulation import Simulation
 import numpy as np
@@ -51,6 +51,11 @@ CASES = {
     'head_load_activation': (
         ModelParams(head_load_mass=1.5),
         [loads.Impact(shape='triangle'), loads.Activation(0.6, start=0.03, end=0.2)]),
+    # Deep into both range-of-motion stops (DESIGN.md section 6): flexion, then the rebound
+    # into extension.
+    'rom_stops_3000_n': (ModelParams(), [loads.Impact(force=(3000.0, 0.0))]),
+    'rom_stops_extension': (ModelParams(rom_moment=(2.0, 0.5), rom_rate=(25.0, 35.0)),
+                            [loads.Impact(force=(-1600.0, 300.0), moment=-20.0)]),
 }
 
 
@@ -91,15 +96,16 @@ def test_rk4_matches_dop853(dop853):
 
 
 @pytest.mark.parametrize('min_step', (0.004, 0.5))
-def test_rk4_fallback_is_counted_and_accurate(dop853, min_step):
+def test_rk4_fallback_is_counted_and_accurate(min_step):
     """A DTM step smaller than min_step is replaced by RK4 steps, counted, still accurate."""
-    m, case_loads = CASES['half_sine']
+    # Linear joints: the range-of-motion stops would shorten the steps after the pulse too.
+    m, case_loads = ModelParams(rom_moment=(0.0, 0.0)), CASES['half_sine'][1]
     result = solvers.solve(_run(m, min_step=min_step, rk4_step=1e-4), case_loads, 0.3, 1000.0)
     assert result.success
     assert result.fallbacks > 0
     # The cause is the step estimate, not non-finite coefficients.
     assert result.info['non_finite_fallbacks'] == 0
-    ref = dop853['half_sine']
+    ref = solvers.solve(_run(m, method='scipy', tolerance=1e-12), case_loads, 0.3, 1000.0)
     assert np.max(np.abs(result.x - ref.x)) < 1e-7
     if min_step < 0.01:
         # Only the short steps during the 10 ms pulse fall back; the rest is DTM.
@@ -138,7 +144,7 @@ def test_step_limit_is_reported(method):
 
 def test_result_columns_and_efforts():
     """Result columns follow the CSV header; effort is -K (q - q0) - D u (paper eq. 18)."""
-    m = ModelParams(rest_position=(0.02, 0.0, 0.0))
+    m = ModelParams(rest_position=(0.02, 0.0, 0.0), rom_moment=(0.0, 0.0))
     result = solvers.solve(_run(m), [loads.Impact()], 0.2, 500.0)
     cols = result.columns()
     assert list(cols)[:7] == ['t', 'xi', 'psi', 'chi', 'dxi', 'dpsi', 'dchi']
@@ -199,7 +205,7 @@ def test_simulation_advance_with_uneven_increments():
     sim.reset()
     assert sim.t == 0.0 and not sim.compiled().pieces.size
     rest = sim.advance(0.1, [0.1])
-    np.testing.assert_array_equal(rest.x, 0.0)
+    np.testing.assert_array_equal(rest.x, solvers.solve(run, [], 0.1, 10.0).x[-1:])
 
 
 def test_scipy_method_reports_steps():
@@ -231,3 +237,30 @@ def test_solver_does_not_modify_run():
     before = replace(run)
     solvers.solve(run, [loads.Impact()], 0.1, 100.0)
     assert run == before
+
+
+def _peak_flexion_deg(model_params, force):
+    result = solvers.solve(_run(model_params), [loads.Impact(force=(force, 0.0))], 1.0, 10000.0)
+    assert result.success
+    return np.degrees(np.max(result.x[:, 0] + result.x[:, 1])), result
+
+
+@pytest.mark.parametrize('force, limit', ((1600.0, 85.0), (3000.0, 95.0)))
+def test_range_of_motion_stops_limit_flexion(force, limit):
+    """Default stops: a 10 ms half-sine at the head COM flexes the head at most 85 / 95 deg."""
+    stopped, result = _peak_flexion_deg(ModelParams(), force)
+    free, _ = _peak_flexion_deg(ModelParams(rom_moment=(0.0, 0.0)), force)
+    assert stopped <= limit
+    # Without the stops the head swings far past its range (issue 9: 106.6 and 174 deg).
+    assert free > limit + 15.0
+    assert result.fallbacks == 0
+
+
+def test_stops_off_is_the_linear_model():
+    """rom_moment 0 gives exactly the joint torques of paper eq. 18 (the previous model)."""
+    m = ModelParams(rom_moment=(0.0, 0.0))
+    p = model.kernel_parameters(m)
+    rng = np.random.default_rng(3)
+    q, u = rng.uniform(-3.0, 3.0, (50, 3)), rng.uniform(-20.0, 20.0, (50, 3))
+    linear = -np.array(m.stiffness) * q - np.array(m.damping) * u
+    np.testing.assert_array_equal(model.joint_torques(q, u, p), linear)
