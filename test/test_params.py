@@ -42,6 +42,8 @@ BAD_MODEL = [
     ('stiffness', (20.0, -5.0, 0.0)), ('damping', (0.6, math.nan, 0.0)),
     ('rest_position', (0.0, 0.0)), ('rest_position', 'abc'), ('active_stiffness', (1.0,)),
     ('active_damping', (1.0, -1.0)), ('stiffness', 3.0),
+    ('rom_min', (-0.7,)), ('rom_max', (0.7, math.inf)), ('rom_moment', (1.0, -1.0)),
+    ('rom_rate', (-30.0, 30.0)), ('rom_rate', (30.0, 0.0)), ('rom_min', (0.8, -0.5)),
 ]
 
 
@@ -57,6 +59,16 @@ def test_bad_model_parameter_names_value_and_range(name, value):
     assert 'expected' in message and error.accepted in message
     assert repr(error.value) in message
     assert '\n' not in message
+
+
+def test_range_of_motion_rules_name_the_joint():
+    """A range with min >= max, or a stop without a rate, names the joint; a = 0 needs no b."""
+    with pytest.raises(ParameterError, match=r'model\.rom_min=.*below model\.rom_max.*'
+                                             r'head_flexion'):
+        params.ModelParams(rom_min=(-0.7, 0.3))
+    with pytest.raises(ParameterError, match=r'model\.rom_rate=.*neck_flexion'):
+        params.ModelParams(rom_rate=(0.0, 30.0))
+    assert params.ModelParams(rom_moment=(0.0, 1.0), rom_rate=(0.0, 30.0)).rom_rate[0] == 0.0
 
 
 def test_positive_parameter_range_is_stated():
