@@ -71,6 +71,8 @@ import sys
 import tempfile
 import time
 
+from headneck_ros.nodes import dds
+
 REPO = Path(__file__).resolve().parent.parent
 STREAMS = ('joint_states', 'head_twist', 'head_accel')
 WARMUP = 3.0
@@ -198,7 +200,7 @@ def child(topics, mode):
 
 def variant_env(name, index, discovery_range, tmpdir):
     """Return the environment (own domain, the variant's XML profile) of variant ``name``."""
-    env = dict(os.environ, ROS_DOMAIN_ID=str(150 + (os.getpid() + index * 7) % 80),
+    env = dict(os.environ, ROS_DOMAIN_ID=str(dds.reserve_domain(150, 230)),
                ROS_AUTOMATIC_DISCOVERY_RANGE=discovery_range, PYTHONUNBUFFERED='1',
                PYTHONPATH=os.pathsep.join([str(REPO), os.environ.get('PYTHONPATH', '')]))
     for key in ('FASTDDS_DEFAULT_PROFILES_FILE', 'FASTRTPS_DEFAULT_PROFILES_FILE',

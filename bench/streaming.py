@@ -53,6 +53,7 @@ import subprocess
 import sys
 import time
 
+from headneck_ros.nodes import dds
 import numpy as np
 
 WARMUP = 4.0
@@ -216,7 +217,7 @@ def main():
     if args.subscriber is not None:
         subscriber(args.subscriber, 'joint_states', args.all_topics)
         return 0
-    env = dict(os.environ, ROS_DOMAIN_ID=str(200 + os.getpid() % 30),
+    env = dict(os.environ, ROS_DOMAIN_ID=str(dds.reserve_domain(150, 230)),
                ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
     summary = {}
     for executor in args.executors.split(','):

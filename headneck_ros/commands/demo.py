@@ -40,6 +40,7 @@ import time
 
 from headneck_ros import loads, params, plots, run_checks, solvers, validation
 from headneck_ros.errors import HeadneckError
+from headneck_ros.nodes import dds
 import numpy as np
 
 NS = 1_000_000_000
@@ -94,8 +95,8 @@ def offline(t_end, plot):
 
 
 def demo_domain():
-    """Return a ROS domain id of this process in [150, 230)."""
-    return 150 + os.getpid() % 80
+    """Return a ROS domain id in [150, 230) that no other demo, benchmark or test holds."""
+    return dds.reserve_domain(150, 230)
 
 
 def start_processes(domain, logs, bag):

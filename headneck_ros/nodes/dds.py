@@ -84,3 +84,42 @@ def use_default_profile(env=os.environ):
     if path is not None:
         env[PROFILE_VARIABLES[0]] = path
     return path
+
+
+_RESERVED = {}   # domain id -> the open lock file that holds it
+
+
+def reserve_domain(first, last):
+    """
+    Return a ROS domain id in [first, last) that no other process of this package holds.
+
+    For the private domains of ``headneck demo``, the benchmarks and the tests, which may run at
+    the same time on one machine: two runs on one domain would see each other's nodes. The
+    claim is an exclusive ``flock`` on ``headneck_ros_domain_<id>.lock`` in the temporary
+    directory, held until the process exits (the kernel drops it then, even after a crash).
+    The search starts at an offset from the process id, so concurrent processes rarely try the
+    same file first.
+
+    Raises
+    ------
+    RuntimeError
+        Every domain of the range is held.
+
+    """
+    import fcntl
+    import tempfile
+    size = last - first
+    for i in range(size):
+        domain = first + (os.getpid() + i) % size
+        if domain in _RESERVED:
+            continue
+        path = Path(tempfile.gettempdir()) / f'headneck_ros_domain_{domain}.lock'
+        stream = open(path, 'a')
+        try:
+            fcntl.flock(stream, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            stream.close()
+            continue
+        _RESERVED[domain] = stream
+        return domain
+    raise RuntimeError(f'every ROS domain in [{first}, {last}) is held by another process')
