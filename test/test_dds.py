@@ -115,3 +115,26 @@ def test_a_late_reader_receives_joint_states_soon(tmp_path, monkeypatch):
     print(f'late reader, participant creation to first joint_states (s): {waits}')
     assert None not in waits, f'no joint_states within {BOUND} s in some repeats: {waits}'
     print(f'median {statistics.median(waits):.3f} s, max {max(waits):.3f} s')
+
+
+def test_reserved_domains_are_not_shared_between_processes():
+    """A domain reserved by one process is skipped by another until the first one exits."""
+    import subprocess
+    import sys
+    code = ('import sys; from headneck_ros.nodes import dds; print(dds.reserve_domain(240, 243));'
+            'sys.stdout.flush(); sys.stdin.readline()')
+    holders = [subprocess.Popen([sys.executable, '-c', code], stdin=subprocess.PIPE,
+                                stdout=subprocess.PIPE, text=True) for _ in range(3)]
+    try:
+        held = [int(proc.stdout.readline()) for proc in holders]
+        assert sorted(held) == [240, 241, 242]
+        with pytest.raises(RuntimeError, match=r'every ROS domain in \[240, 243\) is held'):
+            dds.reserve_domain(240, 243)
+        holders[0].stdin.close()
+        holders[0].wait(30)
+        # The exited process's domain is free again.
+        assert dds.reserve_domain(240, 243) == held[0]
+    finally:
+        for proc in holders:
+            proc.kill()
+            proc.wait(30)
