@@ -25,8 +25,9 @@ constants of :mod:`headneck_ros.transforms`.
 These numpy functions are the readable reference: the scipy solver integrates them, and the
 tests check them against a sympy.physics.mechanics derivation. The DTM and RK4 kernels
 (:mod:`headneck_ros.transforms`) implement the same equations as Taylor-coefficient
-recurrences. The head kinematics and joint torques at output instants are compiled
-(:func:`outputs`): they run at every instant the simulator publishes.
+recurrences. The head kinematics, joint torques and upper-neck loads (DESIGN.md section 6) at
+output instants are compiled (:func:`outputs`): they run at every instant the simulator
+publishes.
 """
 
 import functools
@@ -35,13 +36,16 @@ from headneck_ros import loads as loads_mod
 from headneck_ros.transforms import (inputs, P_ACTIVE_DAMPING, P_ACTIVE_STIFFNESS,
                                      P_AXIS_ANGLE, P_DAMPING, P_GRAVITY, P_HEAD_COM,
                                      P_HEAD_INERTIA, P_HEAD_MASS, P_NECK_INERTIA, P_NECK_LENGTH,
-                                     P_NECK_MASS, P_PUBLISHED, P_REST, P_SIZE, P_STIFFNESS,
+                                     P_NECK_MASS, P_PUBLISHED, P_REST, P_ROM_MAX, P_ROM_MIN,
+                                     P_ROM_MOMENT, P_ROM_RATE, P_SIZE, P_STIFFNESS,
                                      P_TOTAL_MASS)
 from numba import njit
 import numpy as np
 
 KINEMATICS = ('head_ax', 'head_az', 'head_vx', 'head_vz', 'head_omega', 'head_alpha')
 """Columns of the head kinematics of :func:`head_kinematics` and :func:`outputs`."""
+NECK_LOADS = ('neck_shear', 'neck_axial', 'neck_moment')
+"""Columns of the upper-neck loads of :func:`outputs` (N, N, N m; DESIGN.md section 6)."""
 
 
 def kernel_parameters(model):
@@ -49,8 +53,9 @@ def kernel_parameters(model):
     Return the parameter vector p of ``model`` (params.ModelParams), indexed by the P_* constants.
 
     The head carries its load (DESIGN.md section 2). The published variant (section 3) has no
-    gravity, no joint spring-dampers and alpha = 0. A new array each call (a copy of the one
-    built for equal parameters).
+    gravity, no joint terms and alpha = 0: no spring-dampers, no range-of-motion stops and no
+    muscle activation (activation scales joint terms, so it has nothing to act on there). A new
+    array each call (a copy of the one built for equal parameters).
     """
     return _kernel_parameters(model).copy()
 
@@ -64,14 +69,18 @@ def _kernel_parameters(model):
     p[P_HEAD_COM], p[P_HEAD_INERTIA], p[P_NECK_INERTIA] = h, h_zz, model.neck_inertia
     p[P_TOTAL_MASS] = model.total_mass
     p[P_REST:P_REST + 3] = model.rest_position
-    p[P_ACTIVE_STIFFNESS:P_ACTIVE_STIFFNESS + 2] = model.active_stiffness
-    p[P_ACTIVE_DAMPING:P_ACTIVE_DAMPING + 2] = model.active_damping
+    p[P_ROM_MIN:P_ROM_MIN + 2] = model.rom_min
+    p[P_ROM_MAX:P_ROM_MAX + 2] = model.rom_max
+    p[P_ROM_RATE:P_ROM_RATE + 2] = model.rom_rate
     if published:
         p[P_PUBLISHED] = 1.0
     else:
         p[P_GRAVITY], p[P_AXIS_ANGLE] = model.gravity, model.torso_axis_angle
         p[P_STIFFNESS:P_STIFFNESS + 3] = model.stiffness
         p[P_DAMPING:P_DAMPING + 3] = model.damping
+        p[P_ACTIVE_STIFFNESS:P_ACTIVE_STIFFNESS + 2] = model.active_stiffness
+        p[P_ACTIVE_DAMPING:P_ACTIVE_DAMPING + 2] = model.active_damping
+        p[P_ROM_MOMENT:P_ROM_MOMENT + 2] = model.rom_moment
     return p
 
 
@@ -125,10 +134,12 @@ def gravity_terms(q, p):
 
 def joint_torques(q, u, p, activation=0.0):
     """
-    Visco-elastic joint torques -K (q - q0) - D u (paper eq. 18) plus muscle activation.
+    Joint torques: visco-elastic -K (q - q0) - D u (paper eq. 18), activation and stops.
 
-    Activation a adds -a (K_a (q - q0) + D_a u) on the neck and head joints. ``q``, ``u`` (3,)
-    or (n, 3), ``activation`` a number or (n,); the result has the shape of ``q``.
+    Activation a adds -a (K_a (q - q0) + D_a u) on the neck and head joints; the range-of-motion
+    stops add -a_i [exp(b_i (q_i - q_max,i)) - exp(b_i (q_min,i - q_i))] there (DESIGN.md
+    section 6). ``q``, ``u`` (3,) or (n, 3), ``activation`` a number or (n,); the result has the
+    shape of ``q``.
     """
     q, u = np.asarray(q, dtype=float), np.asarray(u, dtype=float)
     out = np.empty(np.broadcast_shapes(q.shape, u.shape))
@@ -141,19 +152,24 @@ def joint_torques(q, u, p, activation=0.0):
 def _joint_args(p):
     return (p[P_STIFFNESS:P_STIFFNESS + 3], p[P_DAMPING:P_DAMPING + 3], p[P_REST:P_REST + 3],
             p[P_ACTIVE_STIFFNESS:P_ACTIVE_STIFFNESS + 2],
-            p[P_ACTIVE_DAMPING:P_ACTIVE_DAMPING + 2])
+            p[P_ACTIVE_DAMPING:P_ACTIVE_DAMPING + 2], p[P_ROM_MIN:P_ROM_MIN + 2],
+            p[P_ROM_MAX:P_ROM_MAX + 2], p[P_ROM_MOMENT:P_ROM_MOMENT + 2],
+            p[P_ROM_RATE:P_ROM_RATE + 2])
 
 
 @njit(cache=True)
-def _joint_torques(q, u, act, k, d, q0, k_a, d_a, out):
+def _joint_torques(q, u, act, k, d, q0, k_a, d_a, q_min, q_max, a_rom, b_rom, out):
     # Rows of joint_torques. The parameters come as arguments, not as P_* globals: numba would
     # freeze those into this file's cache.
     for i in range(q.shape[0]):
         for j in range(3):
             out[i, j] = -k[j] * (q[i, j] - q0[j]) - d[j] * u[i, j]
-        if act[i] != 0.0:
-            for j in range(2):
+        for j in range(2):
+            if act[i] != 0.0:
                 out[i, j] -= act[i] * (k_a[j] * (q[i, j] - q0[j]) + d_a[j] * u[i, j])
+            if a_rom[j] != 0.0:
+                out[i, j] -= a_rom[j] * (np.exp(b_rom[j] * (q[i, j] - q_max[j]))
+                                         - np.exp(b_rom[j] * (q_min[j] - q[i, j])))
 
 
 def point_jacobian(q, p, d, r):
@@ -219,35 +235,71 @@ def head_kinematics(q, u, du, p):
 
 def outputs(x, du, t, p, compiled):
     """
-    Return (joint torques (n, 3), head kinematics (n, 6)) at the instants ``t`` (n,), compiled.
+    Return (joint torques (n, 3), head kinematics (n, 6), neck loads (n, 3)) at ``t`` (n,).
 
-    ``x`` (n, 6) and ``du`` (n, 3) are the solution there; the activation of the loads
-    (loads.CompiledLoads) enters the joint torques. The formulas are those of
-    :func:`joint_torques` and :func:`head_kinematics`, in one pass.
+    Compiled, in one pass. ``x`` (n, 6) and ``du`` (n, 3) are the solution there; the activation
+    of the loads (loads.CompiledLoads) enters the joint torques, their point forces the neck
+    loads. The formulas are those of :func:`joint_torques` and :func:`head_kinematics`; the
+    columns are KINEMATICS and NECK_LOADS.
+
+    Neck loads (DESIGN.md section 6): the load that the head applies to the neck at the
+    head-neck joint, in head axes x_head = (cos th, -sin th), z_head = (sin th, cos th),
+    th = xi + psi. R = m_H a_COM - m_H g_vec - f_ext is the force of the neck on the head
+    (g_vec = (0, -g); a_COM the kinematic head COM acceleration; m_H with the carried load;
+    f_ext the sum of the point loads, head-frame ones turned to world axes as in
+    :func:`generalized_loads`); the neck carries -R: ``neck_shear`` = -R . x_head (N, forward
+    +), ``neck_axial`` = -R . z_head (N, tension +). ``neck_moment`` = -tau_psi (N m, flexion
+    +), tau_psi the joint torque on psi (column 1 of the joint torques).
     """
     n = x.shape[0]
     effort = np.empty((n, 3))
     kin = np.empty((n, 6))
-    _outputs(x, du, t, compiled.pieces, compiled.n_channels, loads_mod.ACTIVATION,
-             *_joint_args(p), p[P_NECK_LENGTH], p[P_HEAD_COM], p[P_AXIS_ANGLE], effort, kin)
-    return effort, kin
+    neck = np.empty((n, 3))
+    _outputs(x, du, t, compiled.pieces, compiled.points, compiled.n_channels,
+             loads_mod.ACTIVATION, loads_mod.FIRST_POINT, p[P_NECK_LENGTH], p[P_HEAD_COM],
+             p[P_AXIS_ANGLE], p[P_HEAD_MASS], p[P_GRAVITY], effort, kin, neck, *_joint_args(p))
+    return effort, kin, neck
 
 
 @njit(cache=True)
-def _outputs(x, du, t, pieces, n_channels, channel, k, d, q0, k_a, d_a, length, h, alpha,
-             effort, kin):
+def _outputs(x, du, t, pieces, points, n_channels, channel, first, length, h, alpha, m_h, g,
+             effort, kin, neck, *joint):
+    # ``joint`` is _joint_args(p), passed on to _joint_torques whatever it holds.
     q, u = x[:, :3], x[:, 3:]
-    act = np.zeros(t.shape[0])
-    for row in range(pieces.shape[0]):
-        if pieces[row, 0] == channel:
-            # The activation at each instant: the order-0 transform of the inputs.
-            values = np.empty((n_channels, 1))
-            for i in range(t.shape[0]):
-                inputs(pieces, t[i], False, 0, values)
-                act[i] = values[channel, 0]
-            break
-    _joint_torques(q, u, act, k, d, q0, k_a, d_a, effort)
+    n, n_pts = t.shape[0], points.shape[0]
+    act = np.zeros(n)
+    force = np.zeros((n, 2))
+    if n_pts > 0 or (pieces[:, 0] == channel).any():
+        # The activation and the point forces at each instant: the order-0 transforms of the
+        # inputs; head-frame forces turned to world axes as in generalized_loads.
+        values = np.empty((n_channels, 1))
+        for i in range(n):
+            inputs(pieces, t[i], False, 0, values)
+            act[i] = values[channel, 0]
+            th = q[i, 0] + q[i, 1]
+            c_th, s_th = np.cos(th), np.sin(th)
+            for j in range(n_pts):
+                fx, fz = values[first + 3 * j, 0], values[first + 3 * j + 1, 0]
+                if points[j, 2] > 0.5:
+                    fx, fz = fx * c_th + fz * s_th, -fx * s_th + fz * c_th
+                force[i, 0] += fx
+                force[i, 1] += fz
+    _joint_torques(q, u, act, *joint, effort)
     _head_kinematics(q, u, du, length, h, alpha, kin)
+    _neck_loads(q, kin, force, effort, m_h, g, neck)
+
+
+@njit(cache=True)
+def _neck_loads(q, kin, force, effort, m_h, g, out):
+    # DESIGN.md section 6 (see outputs): -R in head axes, and -tau_psi. Columns: NECK_LOADS.
+    for i in range(q.shape[0]):
+        th = q[i, 0] + q[i, 1]
+        c_th, s_th = np.cos(th), np.sin(th)
+        rx = m_h * kin[i, 0] - force[i, 0]
+        rz = m_h * (kin[i, 1] + g) - force[i, 1]
+        out[i, 0] = -(rx * c_th - rz * s_th)
+        out[i, 1] = -(rx * s_th + rz * c_th)
+        out[i, 2] = -effort[i, 1]
 
 
 @njit(cache=True)
@@ -285,7 +337,7 @@ def linkage_points(q, p):
 
 
 def energy(x, p):
-    """Kinetic + gravity + joint-spring energy of the state(s) x, (6,) or (n, 6)."""
+    """Kinetic + gravity + joint-spring + stop energy of the state(s) x, (6,) or (n, 6)."""
     x = np.atleast_2d(x)
     m_h, m_n, length, h, _, _, g, alpha, m_tot = _unpack(p)
     out = np.empty(x.shape[0])
@@ -296,5 +348,30 @@ def energy(x, p):
         potential = g * (m_n * length / 2 * np.cos(q[0]) + m_h * (length * np.cos(q[0])
                          + h * np.cos(q[0] + q[1])) + m_tot * q[2] * np.sin(alpha))
         spring = 0.5 * np.sum(p[P_STIFFNESS:P_STIFFNESS + 3] * (q - p[P_REST:P_REST + 3]) ** 2)
-        out[i] = kinetic + potential + spring
+        out[i] = kinetic + potential + spring + _stop_energy(q[:2], p)
     return out
+
+
+def _stop_energy(q, p):
+    # (a/b) [exp(b (q - q_max)) + exp(b (q_min - q))]: its -dV/dq is the stop torque.
+    a, b = p[P_ROM_MOMENT:P_ROM_MOMENT + 2], p[P_ROM_RATE:P_ROM_RATE + 2]
+    on = a != 0.0
+    if not on.any():
+        return 0.0
+    q_min, q_max = p[P_ROM_MIN:P_ROM_MIN + 2], p[P_ROM_MAX:P_ROM_MAX + 2]
+    return float(np.sum((a[on] / b[on]) * (np.exp(b[on] * (q[on] - q_max[on]))
+                                           + np.exp(b[on] * (q_min[on] - q[on])))))
+
+
+def rom_overshoot(q, p):
+    """
+    Return how far (rad, >= 0) the neck and head joints of ``q`` (n, 3) went beyond their range.
+
+    max over the rows of max(q - q_max, q_min - q, 0) per joint (model.rom_min, model.rom_max,
+    DESIGN.md section 6), whether or not the stop is on; 0 for no rows.
+    """
+    q = np.asarray(q, dtype=float).reshape(-1, 3)[:, :2]
+    if q.shape[0] == 0:
+        return np.zeros(2)
+    beyond = np.maximum(q - p[P_ROM_MAX:P_ROM_MAX + 2], p[P_ROM_MIN:P_ROM_MIN + 2] - q)
+    return np.maximum(beyond.max(axis=0), 0.0)

@@ -34,6 +34,7 @@ from scipy.integrate import DOP853
 
 STATE_NAMES = ('xi', 'psi', 'chi', 'dxi', 'dpsi', 'dchi')
 KINEMATICS_NAMES = model.KINEMATICS
+NECK_LOAD_NAMES = model.NECK_LOADS
 
 
 class Outcome(enum.Enum):
@@ -51,7 +52,9 @@ class Result:
 
     t (n,) s; x (n, 6) state (q, u); du (n, 3) du/dt; kinematics: head COM velocity and
     acceleration (m/s, m/s^2, world x and z), head angular velocity and acceleration about +y;
-    effort (n, 3) the visco-elastic joint torques and force (N m, N m, N) incl. activation.
+    effort (n, 3) the visco-elastic joint torques and force (N m, N m, N) incl. activation;
+    neck_load (n, 3) the upper-neck loads NECK_LOAD_NAMES (shear N, axial N, moment N m, the
+    head on the neck in head axes, DESIGN.md section 6).
     """
 
     t: np.ndarray
@@ -60,6 +63,7 @@ class Result:
     kinematics: dict
     method: str
     effort: np.ndarray = None
+    neck_load: np.ndarray = None
     outcome: Outcome = Outcome.SUCCESS
     steps: int = 0
     fallbacks: int = 0
@@ -73,10 +77,12 @@ class Result:
         return self.outcome is Outcome.SUCCESS
 
     def columns(self):
-        """Return the state, then the head kinematics, as a dict of named arrays."""
+        """Return the state, the head kinematics, then the neck loads, as a dict of arrays."""
         cols = {'t': self.t}
         cols.update({name: self.x[:, i] for i, name in enumerate(STATE_NAMES)})
         cols.update({name: self.kinematics[name] for name in KINEMATICS_NAMES})
+        if self.neck_load is not None:
+            cols.update({name: self.neck_load[:, i] for i, name in enumerate(NECK_LOAD_NAMES)})
         return cols
 
 
@@ -94,12 +100,12 @@ def result(t, x, du, p, compiled, method, outcome=Outcome.SUCCESS, steps=0, fall
     """
     Return the Result of a solution x (n, 6), du (n, 3) at ``t`` (n,).
 
-    Adds the head kinematics and the joint efforts (headneck_ros.model.outputs: paper eq. 18
-    and DESIGN.md section 1) at the same instants.
+    Adds the head kinematics, the joint efforts and the neck loads (headneck_ros.model.outputs:
+    paper eq. 18 and DESIGN.md sections 1 and 6) at the same instants.
     """
-    effort, kin = model.outputs(x, du, t, p, compiled)
-    return Result(t, x, du, dict(zip(model.KINEMATICS, kin.T)), method, effort, outcome, steps,
-                  fallbacks, h_min, h_max, {} if info is None else info)
+    effort, kin, neck = model.outputs(x, du, t, p, compiled)
+    return Result(t, x, du, dict(zip(model.KINEMATICS, kin.T)), method, effort, neck, outcome,
+                  steps, fallbacks, h_min, h_max, {} if info is None else info)
 
 
 class Span(NamedTuple):

@@ -24,9 +24,9 @@ The published variant is checked against the paper's printed eqs. 36-41 with the
 DESIGN.md section 3 written out below.
 """
 
-from headneck_ros import loads, model
-from headneck_ros.params import ModelParams
-from headneck_ros.transforms import P_HEAD_COM
+from headneck_ros import loads, model, solvers
+from headneck_ros.params import InitialState, ModelParams, RunParams
+from headneck_ros.transforms import P_GRAVITY, P_HEAD_COM, P_HEAD_INERTIA, P_HEAD_MASS
 import numpy as np
 import pytest
 import sympy as sm
@@ -204,6 +204,13 @@ def test_head_kinematics_matches_differentiated_position(reference, alpha):
         np.testing.assert_allclose(kin['head_alpha'][i], du[i, 0] + du[i, 1])
 
 
+def _stops(q, m):
+    """Return the range-of-motion stop torques of DESIGN.md section 6, written out, (3,)."""
+    a, b = np.array(m.rom_moment), np.array(m.rom_rate)
+    lo, hi = np.array(m.rom_min), np.array(m.rom_max)
+    return np.array([*(-a * (np.exp(b * (q[:2] - hi)) - np.exp(b * (lo - q[:2])))), 0.0])
+
+
 def test_rhs_solves_the_equations_of_motion():
     """The rhs gives u' with M u' = tau_ext + tau_joint - c - G (DESIGN.md section 2)."""
     rng = np.random.default_rng(9)
@@ -216,7 +223,7 @@ def test_rhs_solves_the_equations_of_motion():
     dx = model.rhs(0.1, x, p, compiled)
     np.testing.assert_array_equal(dx[:3], u)
     joint = -(np.array(m.stiffness) + 0.5 * np.array([*m.active_stiffness, 0.0])) * q \
-        - (np.array(m.damping) + 0.5 * np.array([*m.active_damping, 0.0])) * u
+        - (np.array(m.damping) + 0.5 * np.array([*m.active_damping, 0.0])) * u + _stops(q, m)
     lhs = model.mass_matrix(q, p) @ dx[3:] + model.velocity_terms(q, u, p) \
         + model.gravity_terms(q, p)
     np.testing.assert_allclose(lhs, np.array([1.0, -2.0, 30.0]) + joint, rtol=1e-12)
@@ -271,7 +278,9 @@ def test_published_variant_matches_printed_equations():
         np.testing.assert_allclose(model.velocity_terms(q, u, p), [c11, c22, -c33],
                                    rtol=1e-12, atol=1e-12)
         np.testing.assert_array_equal(model.gravity_terms(q, p), np.zeros(3))
-        np.testing.assert_array_equal(model.joint_torques(q, u, p, 1.0)[2], 0.0)
+        # No joint terms (eq. 35): no springs, dampers, range-of-motion stops, and nothing for
+        # muscle activation to scale.
+        np.testing.assert_array_equal(model.joint_torques(q, u, p, 1.0), 0.0)
         # eq. 35: M q'' + C = F, nothing else.
         forcing = loads.ConstantForcing(values=(2.0, -1.0, 50.0))
         compiled = loads.compile_loads([forcing], p[P_HEAD_COM])
@@ -306,11 +315,15 @@ def test_outputs_are_joint_torques_and_head_kinematics():
     m = ModelParams(torso_axis_angle=0.3, stiffness=(20.0, 5.0, 100.0), damping=(0.6, 0.3, 8.0),
                     rest_position=(0.05, -0.02, 0.01))
     p = model.kernel_parameters(m)
-    load_list = [loads.Impact(), loads.Activation(0.5, 0.1, 0.3), loads.ActivationStep(0.2, 0.2)]
+    load_list = [loads.Impact(), loads.Activation(0.5, 0.1, 0.3), loads.ActivationStep(0.2, 0.2),
+                 loads.Impact((90.0, -40.0), 2.0, 0.04, 0.1, 'haversine', (0.1, 0.02), 'head')]
     compiled = loads.compile_loads(load_list, p[P_HEAD_COM])
     t = np.sort(rng.uniform(0.0, 0.5, 200))
     x, du = rng.normal(size=(200, 6)), rng.normal(size=(200, 3))
-    effort, kin = model.outputs(x, du, t, p, compiled)
+    effort, kin, neck = model.outputs(x, du, t, p, compiled)
+    np.testing.assert_allclose(neck, _neck_loads_reference(x, du, t, p, compiled), rtol=1e-13,
+                               atol=1e-12)
+    np.testing.assert_array_equal(neck[:, 2], -effort[:, 1])
     activation = sum(loads.piece_values(row[1:], t) for row in compiled.pieces
                      if row[0] == loads.ACTIVATION)
     assert activation.max() == pytest.approx(0.7) and activation.min() == 0.0
@@ -325,4 +338,172 @@ def test_outputs_are_joint_torques_and_head_kinematics():
     k = np.array(m.stiffness) + a * np.array([*m.active_stiffness, 0.0])
     d = np.array(m.damping) + a * np.array([*m.active_damping, 0.0])
     np.testing.assert_allclose(model.joint_torques(q, u, p, a),
-                               -k * (q - np.array(m.rest_position)) - d * u, rtol=1e-13)
+                               -k * (q - np.array(m.rest_position)) - d * u + _stops(q, m),
+                               rtol=1e-13)
+
+
+# -- upper-neck loads (DESIGN.md section 6) ---------------------------------------------------
+
+
+def _neck_loads_reference(x, du, t, p, compiled):
+    """
+    Return the neck loads of DESIGN.md section 6 in numpy, (n, 3) columns model.NECK_LOADS.
+
+    f_ext from the pieces evaluated directly (loads.piece_values), head-frame forces turned by
+    x_head, z_head; R = m_H a_COM - m_H g_vec - f_ext; the neck carries -R and -tau_psi.
+    """
+    values = np.zeros((t.size, compiled.n_channels))
+    for row in compiled.pieces:
+        values[:, int(row[0])] += loads.piece_values(row[1:], t)
+    x_head, z_head = _head_axes(x)
+    force = np.zeros((t.size, 2))
+    for j, (_, _, frame) in enumerate(compiled.points):
+        fx, fz = values[:, loads.FIRST_POINT + 3 * j], values[:, loads.FIRST_POINT + 3 * j + 1]
+        force += np.column_stack([fx, fz]) if frame == 0 else \
+            fx[:, None] * x_head + fz[:, None] * z_head
+    kin = model.head_kinematics(x[:, :3].copy(), x[:, 3:].copy(), du, p)
+    a_com = np.column_stack([kin['head_ax'], kin['head_az']])
+    r = p[P_HEAD_MASS] * (a_com - [0.0, -p[P_GRAVITY]]) - force
+    tau = model.joint_torques(x[:, :3], x[:, 3:], p, values[:, loads.ACTIVATION])
+    return np.column_stack([-np.sum(r * x_head, axis=1), -np.sum(r * z_head, axis=1),
+                            -tau[:, 1]])
+
+
+def _cross(a, b):
+    """Return (a x b)_y of (x, z) vectors: a_z b_x - a_x b_z (+y tips +z toward +x)."""
+    return a[..., 1] * b[..., 0] - a[..., 0] * b[..., 1]
+
+
+def _head_axes(x):
+    th = x[:, 0] + x[:, 1]
+    return np.column_stack([np.cos(th), -np.sin(th)]), np.column_stack([np.sin(th), np.cos(th)])
+
+
+def _neck_force_on_head(result):
+    """R of the result's neck loads: the neck carries -R = shear x_head + axial z_head."""
+    x_head, z_head = _head_axes(result.x)
+    return -(result.neck_load[:, :1] * x_head + result.neck_load[:, 1:2] * z_head)
+
+
+def _newton_euler(result, p, force, moment, point):
+    """
+    Residual and terms of the head's angular balance about its COM (DESIGN.md section 6).
+
+    H_zz' th'' = tau_psi + (r_J - r_C) x R + (r_P - r_C) x f_ext + M_ext, with the head points
+    written from section 1 here: r_C = r_J + h' z_head, r_P = r_J + d z_head + r x_head.
+    ``force`` (n, 2) world and ``moment`` (n,) the external load at ``point`` (d, r).
+    """
+    x_head, z_head = _head_axes(result.x)
+    h = p[P_HEAD_COM]
+    d, r = point
+    terms = np.array([p[P_HEAD_INERTIA] * result.kinematics['head_alpha'],
+                      -result.neck_load[:, 2],
+                      _cross(-h * z_head, _neck_force_on_head(result)),
+                      _cross((d - h) * z_head + r * x_head, force), moment])
+    return terms[0] - terms[1:].sum(axis=0), terms
+
+
+def _half_sine(impact, t):
+    s = (t - impact.start) / impact.duration
+    return np.where((s >= 0) & (s < 1), np.sin(np.pi * s), 0.0)
+
+
+def test_cross_product_sign_by_a_gravity_free_free_swing():
+    """
+    With no gravity, joint terms or loads, only R acts on the head: H th'' = (r_J - r_C) x R.
+
+    The same balance with the opposite cross product fails, so the sign is the model's.
+    """
+    assert _cross(np.array([0.0, 1.0]), np.array([1.0, 0.0])) == 1.0  # top pushed forward
+    m = ModelParams(gravity=0.0, stiffness=(0.0, 0.0, 0.0), damping=(0.0, 0.0, 0.0),
+                    rom_moment=(0.0, 0.0))
+    run = RunParams(model=m, initial=InitialState(position=(0.3, -0.2, 0.0),
+                                                  velocity=(6.0, -9.0, 1.0)))
+    result = solvers.solve(run, (), 0.5, 1000.0)
+    p = model.kernel_parameters(m)
+    assert np.max(np.abs(result.neck_load[:, 2])) == 0.0
+    residual, terms = _newton_euler(result, p, np.zeros((result.t.size, 2)),
+                                    np.zeros(result.t.size), (p[P_HEAD_COM], 0.0))
+    scale = np.abs(terms).max()
+    assert scale > 0.1 and np.abs(residual).max() <= 1e-9 * scale
+    assert np.abs(terms[0] + terms[2]).max() > 0.1 * scale
+
+
+NEWTON_EULER_IMPACTS = [
+    loads.Impact(force=(300.0, -150.0), moment=4.0, start=0.02, duration=0.012,
+                 point=(0.1, 0.03)),
+    loads.Impact(force=(250.0, 100.0), moment=-3.0, start=0.02, duration=0.008,
+                 point=(0.09, -0.02), frame='head'),
+    loads.Impact(force=(3000.0, 0.0), start=0.02, duration=0.01, point=(0.12, 0.04)),
+]
+
+
+@pytest.mark.parametrize('impact', NEWTON_EULER_IMPACTS)
+def test_neck_loads_satisfy_newton_euler_on_the_head(impact):
+    """
+    The neck loads of solve() balance the head, an independent path from the Lagrangian.
+
+    Force: R of the neck loads equals m_H a_COM - m_H g_vec - f_ext with f_ext written from
+    the pulse here. Moment: the angular balance about the head COM (:func:`_newton_euler`).
+    Off-COM points, a moment, world and head frames; the 3000 N pulse reaches the stops.
+    """
+    m = ModelParams(head_load_mass=1.0)
+    result = solvers.solve(RunParams(model=m), [impact], 0.3, 2000.0)
+    assert result.success
+    p = model.kernel_parameters(m)
+    x_head, z_head = _head_axes(result.x)
+    pulse = _half_sine(impact, result.t)[:, None]
+    fx, fz = impact.force
+    force = pulse * ([fx, fz] if impact.frame == 'world' else fx * x_head + fz * z_head)
+    a_com = np.column_stack([result.kinematics['head_ax'], result.kinematics['head_az']])
+    r_def = p[P_HEAD_MASS] * (a_com - [0.0, -p[P_GRAVITY]]) - force
+    r_out = _neck_force_on_head(result)
+    assert np.abs(r_out - r_def).max() <= 1e-9 * np.abs(r_def).max()
+    residual, terms = _newton_euler(result, p, force, impact.moment * pulse[:, 0],
+                                    impact.point)
+    assert np.abs(residual).max() <= 1e-9 * np.abs(terms).max(), np.abs(residual).max()
+    assert np.abs(terms[3]).max() > 1.0 and np.abs(terms[1]).max() > 0.1
+
+
+def _equilibrium(q_star, m):
+    """Rest position q0 that holds q_star at rest: -K (q* - q0) = G(q*) (DESIGN.md section 2)."""
+    p = model.kernel_parameters(m)
+    stiffness = np.array(m.stiffness)
+    g = model.gravity_terms(np.array([*q_star, 0.0]), p)
+    return tuple(np.array([*q_star, 0.0]) + np.divide(g, stiffness, out=np.zeros(3),
+                                                      where=stiffness != 0.0))
+
+
+@pytest.mark.parametrize('load_mass', (0.0, 2.0))
+def test_static_upright_neck_load_is_the_head_weight(load_mass):
+    """At rest upright the neck carries the head's weight in compression, no shear or moment."""
+    m = ModelParams(head_load_mass=load_mass, rom_moment=(0.0, 0.0))
+    result = solvers.solve(RunParams(model=m), (), 0.2, 100.0)
+    weight = (m.head_mass + load_mass) * m.gravity
+    np.testing.assert_allclose(result.neck_load[:, 1], -weight, rtol=1e-12)
+    assert np.abs(result.neck_load[:, [0, 2]]).max() <= 1e-12 * weight
+    published = solvers.solve(RunParams(model=ModelParams(variant='published')), (), 0.2, 100.0)
+    assert not published.neck_load.any()
+
+
+def test_static_head_held_by_a_spring():
+    """
+    A head held off-vertical by the joint springs: moment m_H g h sin th, the head's weight.
+
+    The head (COM h' from the joint) weighs m_H g; about the joint its weight turns it by
+    m_H g h' sin th (flexion), which the spring holds, so the head loads the neck with it. The
+    force on the neck is the weight, (0, -m_H g): shear m_H g sin th, axial -m_H g cos th.
+    """
+    q_star = (0.2, 0.3)
+    base = ModelParams(head_load_mass=1.0, rom_moment=(0.0, 0.0))
+    m = ModelParams(**{**base.__dict__, 'rest_position': _equilibrium(q_star, base)})
+    run = RunParams(model=m, initial=InitialState(position=(*q_star, 0.0)))
+    result = solvers.solve(run, (), 0.2, 100.0)
+    assert np.abs(result.x[:, :2] - q_star).max() <= 1e-12
+    mass, h, _ = m.head_with_load()
+    th, weight = sum(q_star), mass * m.gravity
+    spring = -m.stiffness[1] * (q_star[1] - m.rest_position[1])
+    np.testing.assert_allclose(result.neck_load[:, 2], -spring, rtol=1e-9)
+    np.testing.assert_allclose(result.neck_load[:, 2], weight * h * np.sin(th), rtol=1e-9)
+    np.testing.assert_allclose(result.neck_load[:, 0], weight * np.sin(th), rtol=1e-9)
+    np.testing.assert_allclose(result.neck_load[:, 1], -weight * np.cos(th), rtol=1e-9)

@@ -90,7 +90,11 @@ def test_real_time_instants_are_due_by_the_wall_clock_and_exact():
     c, clock, _ = core()
     stamps, rows = run_for(c, clock, 0.1)
     assert np.array_equal(stamps, np.arange(1, stamps.size + 1) * MS) and stamps.size >= 99
-    assert c.published == stamps.size and not rows[:, :6].any()   # at rest
+    assert c.published == stamps.size
+    # At rest: the unloaded solution (the range-of-motion stops' torque at upright, 4e-4 N m,
+    # moves it by 1e-4 rad at most).
+    assert np.max(np.abs(rows[:, :6] - reference([], stamps))) <= 1e-12
+    assert np.max(np.abs(rows[:, :3])) < 1e-4
     level, message, values, stamp = c.status()
     assert (level, message, stamp) == ('OK', 'ok', stamps[-1])
     assert set(values) >= {'sim_time', 'holds', 'input_timeouts', 'lag_resets', 'dtm_steps'}
@@ -171,8 +175,8 @@ def test_bad_inputs_are_counted_by_kind_and_change_nothing():
     assert c.rejected == {'non_finite': 1, 'limit': 1, 'joint_name': 1, 'length': 0,
                           'frame': 1, 'stamp': 2}
     assert c.inputs.streams == {} and c.inputs.now_holds == {}
-    _, rows = run_for(c, clock, 0.05)
-    assert not rows.any()
+    stamps, rows = run_for(c, clock, 0.05)
+    assert np.max(np.abs(rows[:, :6] - reference([], stamps))) <= 1e-12
     assert c.status()[:2] == ('WARN', 'RK4 fallbacks or rejected inputs (see values)')
 
 

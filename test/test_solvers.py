@@ -28,6 +28,7 @@ import warnings
 from headneck_ros import loads, model, solvers
 from headneck_ros.params import InitialState, METHODS, ModelParams, RunParams, SolverOptions
 from headneck_ros.simulation import Simulation
+from headneck_ros.transforms import P_HEAD_COM
 import numpy as np
 import pytest
 
@@ -153,6 +154,30 @@ def test_result_columns_and_efforts():
         - np.array(m.damping) * result.x[:, 3:]
     np.testing.assert_allclose(result.effort, expect, rtol=1e-14, atol=1e-14)
     np.testing.assert_allclose(cols['head_omega'], result.x[:, 3] + result.x[:, 4])
+
+
+def test_neck_loads_follow_the_kinematics_in_columns_and_csv(tmp_path):
+    """Result.neck_load (n, 3) is model.outputs'; columns() and the simulate CSV hold it."""
+    from headneck_ros.commands.simulate import write_csv
+    impact = loads.Impact(force=(300.0, 80.0), moment=2.0, point=(0.1, 0.02), frame='head')
+    result = solvers.solve(_run(), [impact], 0.2, 500.0)
+    assert result.neck_load.shape == (result.t.size, 3)
+    p = model.kernel_parameters(ModelParams())
+    _, _, expect = model.outputs(result.x, result.du, result.t, p,
+                                 loads.compile_loads([impact], p[P_HEAD_COM]))
+    np.testing.assert_array_equal(result.neck_load, expect)
+    assert np.abs(expect[:, 2]).max() > 0.5   # the pulse loads the neck
+    cols = result.columns()
+    names = list(cols)
+    k = names.index('head_alpha') + 1
+    assert names[k:k + 3] == list(solvers.NECK_LOAD_NAMES) == list(model.NECK_LOADS)
+    for i, name in enumerate(solvers.NECK_LOAD_NAMES):
+        np.testing.assert_array_equal(cols[name], result.neck_load[:, i])
+    write_csv(str(tmp_path / 'run.csv'), result)
+    header = (tmp_path / 'run.csv').read_text().splitlines()[0].split(',')
+    assert header[:len(names)] == names
+    data = np.loadtxt(tmp_path / 'run.csv', delimiter=',', skiprows=1)
+    np.testing.assert_allclose(data[:, k:k + 3], result.neck_load, rtol=1e-11, atol=1e-9)
 
 
 def test_output_at_given_times():
