@@ -68,8 +68,8 @@ class OutputBuffer:
     epoch_ns : int
         Stamp of t = 0 on the simulation clock: instant k is stamped epoch_ns + k / rate.
     encode : callable
-        (stamps (n,), x (n, 6), effort (n, 3), twist (n, 3), accel (n, 3)) -> sequence of
-        per-instant lists (templates.StreamEncoder.encode).
+        (stamps (n,), x (n, 6), effort (n, 3), twist (n, 3), accel (n, 3), neck (n, 3)) ->
+        sequence of per-instant lists (templates.StreamEncoder.encode).
     lookahead : int
         Instants integrated past the last one due.
 
@@ -177,7 +177,7 @@ class OutputBuffer:
         kin = result.kinematics
         rows = np.column_stack([result.x, result.effort, kin['head_vx'], kin['head_vz'],
                                 kin['head_omega'], kin['head_ax'], kin['head_az'],
-                                kin['head_alpha']])
+                                kin['head_alpha'], result.neck_load])
         reason, outcome = None, result.outcome
         if outcome is not Outcome.SUCCESS:
             # The state stays where the advance started; the instants before are good.
@@ -195,7 +195,7 @@ class OutputBuffer:
             self._failure = (k0 + n, reason)
         stamps = self.epoch_ns + np.rint(ks[:n] * 1e9 / self.rate).astype(np.int64)
         new = self.encode(stamps, rows[:n, 0:6], rows[:n, 6:9], rows[:n, 9:12],
-                          rows[:n, 12:15])
+                          rows[:n, 12:15], rows[:n, 15:18])
         keep = self.k + 1 - self._first
         if self._frames:
             self._frames = tuple(old[keep:] + list(add) for old, add in zip(self._frames, new))

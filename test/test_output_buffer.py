@@ -28,9 +28,9 @@ RATE = 1000.0
 IMPACT = Impact(force=(400.0, 0.0), start=0.02, duration=0.01)
 
 
-def rows(stamps, x, effort, twist, accel):
+def rows(stamps, x, effort, twist, accel, neck):
     """Encode an instant as its stamp and numbers (what the tests compare)."""
-    return (list(stamps), [tuple(r) for r in np.column_stack([x, effort, twist, accel])])
+    return (list(stamps), [tuple(r) for r in np.column_stack([x, effort, twist, accel, neck])])
 
 
 def reference(run, loads, last):
@@ -44,7 +44,7 @@ def buffer(run=None, loads=(), lookahead=MAX_LOOKAHEAD, epoch_ns=0):
 
 
 def stream(out, last, rewind_every=None, on_rewind=None, prefetch=False):
-    """Take instants 1..last one per tick; return stamps (n,) and rows (n, 15)."""
+    """Take instants 1..last one per tick; return stamps (n,) and rows (n, 18)."""
     stamps, values = [], []
     for k in range(out.k + 1, last + 1):
         for stamp, row in out.take(k / RATE, k):
@@ -74,6 +74,8 @@ def test_stream_equals_the_core_solver_with_exact_stamps(lookahead, rewind_every
     assert np.array_equal(stamps, 5_000_000_000 + np.arange(1, 201) * 1_000_000)
     assert np.max(np.abs(values[:, :6] - reference(RunParams(), [IMPACT], 200))) <= 1e-9
     assert np.max(np.abs(values[:, :3])) > 1e-3
+    neck = solve(RunParams(), [IMPACT], times=np.arange(0, 201) / RATE).neck_load[1:]
+    assert np.max(np.abs(values[:, 15:18] - neck)) <= 1e-9 * np.max(np.abs(neck))
     assert out.k == 200 and out.t_now == 0.2 and not out.failed
     assert np.array_equal(out.last_q, values[-1, :3])
 

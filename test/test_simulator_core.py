@@ -57,8 +57,8 @@ class Log:
         self.lines.append(('error', text))
 
 
-def encode(stamps, x, effort, twist, accel):
-    """Return the stamp and the numbers of each instant (instead of CDR)."""
+def encode(stamps, x, effort, twist, accel, neck):
+    """Return the stamp and the numbers of each instant (instead of CDR), neck loads left out."""
     return list(stamps), [tuple(r) for r in np.column_stack([x, effort, twist, accel])]
 
 

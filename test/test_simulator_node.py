@@ -26,6 +26,7 @@ import time
 
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import AccelStamped, TwistStamped, WrenchStamped
+from headneck_ros.input_streams import parse_frame
 from headneck_ros.loads import Impact, SampledWrench
 from headneck_ros.nodes import qos
 from headneck_ros.nodes.templates import (
@@ -128,8 +129,10 @@ def test_stream_encoder_batches_decode_as_rclpy_messages():
     n = 3
     stamps = np.array([5, 1_000_000_007, 2 * 10 ** 18 + 999_999_999], dtype=np.int64)
     x = np.arange(6 * n, dtype=float).reshape(n, 6) + 0.5
-    effort, twist, accel = (np.arange(3 * n, dtype=float).reshape(n, 3) * s for s in (1, 2, 3))
-    joints, twists, accels, clocks = StreamEncoder().encode(stamps, x, effort, twist, accel)
+    effort, twist, accel, neck = (np.arange(3 * n, dtype=float).reshape(n, 3) * s
+                                  for s in (1, 2, 3, -4))
+    joints, twists, accels, necks, clocks = StreamEncoder().encode(stamps, x, effort, twist,
+                                                                   accel, neck)
     for i in range(n):
         sec, nsec = divmod(int(stamps[i]), 10 ** 9)
         js = deserialize_message(joints[i], JointState)
@@ -145,6 +148,12 @@ def test_stream_encoder_batches_decode_as_rclpy_messages():
             assert msg.header.frame_id == 'world'
             assert [vector.linear.x, vector.linear.z, vector.angular.y] == values.tolist()
             assert vector.linear.y == vector.angular.x == vector.angular.z == 0.0
+        msg = deserialize_message(necks[i], WrenchStamped)
+        assert (msg.header.stamp.sec, msg.header.stamp.nanosec) == (sec, nsec)
+        assert msg.header.frame_id == 'head'
+        wrench = msg.wrench
+        assert [wrench.force.x, wrench.force.z, wrench.torque.y] == neck[i].tolist()
+        assert wrench.force.y == wrench.torque.x == wrench.torque.z == 0.0
         clock = deserialize_message(clocks[i], Clock).clock
         assert (clock.sec, clock.nanosec) == (sec, nsec)
 
@@ -210,6 +219,52 @@ def test_impact_over_topic_equals_core_solver(graph):
         [(m.wrench.force.x, m.wrench.force.z, m.wrench.torque.y) for m in samples])
     exact = solve(RunParams(), [sampled], times=t)
     assert np.max(np.abs(x - exact.x)) <= 1e-9
+
+
+def test_neck_load_stream_equals_core_solver(graph):
+    """
+    neck_load: frame ``head``, the stamps of joint_states, the values of solvers.solve.
+
+    An off-COM head-frame impact with a moment. The reference starts from the state that
+    joint_states carries (exact doubles) at the newest instant before the pulse and applies
+    the samples as the simulator does (loads.SampledWrench).
+    """
+    follower, sim = graph
+    sub = follower.subscribe(WrenchStamped, 'neck_load', qos.STREAM)  # deep: a follower may lag
+    time.sleep(1.0)  # let the subscription match
+    _reset(follower)
+    follower.take('simulator/wrench')
+    impact = WrenchStamped()
+    impact.header.frame_id = 'frame=head point=0.1,0.03'
+    impact.wrench.force.x, impact.wrench.force.z, impact.wrench.torque.y = 500.0, -150.0, 3.0
+    follower.pubs['impact'].publish(impact)
+    assert follower.wait_for(lambda: len(follower.peek('simulator/wrench')) > 1000, 20)
+    samples = follower.peek('simulator/wrench')
+    start = stamp_ns(samples[0].header.stamp)
+    msgs = _collect_until(follower, start + 200 * MS)
+    end = stamp_ns(msgs[-1].header.stamp)
+    assert follower.wait_for(lambda: any(stamp_ns(m.header.stamp) >= end
+                                         for m in follower.peek('neck_load')[-50:]), 10)
+    follower.node.destroy_subscription(sub)
+    necks = {stamp_ns(m.header.stamp): m for m in follower.take('neck_load')}
+    first = max(i for i, m in enumerate(msgs) if stamp_ns(m.header.stamp) <= start)
+    origin = stamp_ns(msgs[first].header.stamp)
+    stamps = [stamp_ns(m.header.stamp) for m in msgs[first:]]
+    assert set(stamps) <= set(necks), 'neck_load lacks joint_states stamps'
+    assert {necks[k].header.frame_id for k in stamps} == {'head'}
+    got = np.array([[necks[k].wrench.force.x, necks[k].wrench.force.z, necks[k].wrench.torque.y]
+                    for k in stamps])
+    frame, point = parse_frame(samples[0].header.frame_id)
+    assert (frame, point) == ('head', (0.1, 0.03))
+    sampled = SampledWrench(
+        [(stamp_ns(m.header.stamp) - origin) * 1e-9 for m in samples],
+        [(m.wrench.force.x, m.wrench.force.z, m.wrench.torque.y) for m in samples], point, frame)
+    initial = InitialState(tuple(msgs[first].position), tuple(msgs[first].velocity))
+    reference = solve(RunParams(initial=initial), [sampled],
+                      times=(np.array(stamps) - origin) * 1e-9)
+    scale = np.abs(reference.neck_load).max()
+    assert np.abs(got - reference.neck_load).max() <= 1e-9 * scale, sim.log()[-2000:]
+    assert np.abs(reference.neck_load[:, 2]).max() > 1.0  # the pulse did load the neck
 
 
 def test_slow_samples_hold_the_integrator(graph):

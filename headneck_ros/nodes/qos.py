@@ -27,7 +27,8 @@ def _reliable(depth, durability=DurabilityPolicy.VOLATILE):
                       reliability=ReliabilityPolicy.RELIABLE, durability=durability)
 
 
-# joint_states, head_twist, head_accel: 1 kHz streams; 1000 samples cover a 1 s subscriber stall.
+# joint_states, head_twist, head_accel, neck_load: 1 kHz streams; 1000 samples cover a 1 s
+# subscriber stall.
 STREAM = _reliable(1000)
 # /clock at the output rate.
 CLOCK = _reliable(100)

@@ -159,6 +159,7 @@ class Simulator(Node):
         self._streams = (self.create_publisher(JointState, 'joint_states', qos.STREAM),
                          self.create_publisher(TwistStamped, 'head_twist', qos.STREAM),
                          self.create_publisher(AccelStamped, 'head_accel', qos.STREAM),
+                         self.create_publisher(WrenchStamped, 'neck_load', qos.STREAM),
                          self.create_publisher(Clock, '/clock', qos.CLOCK))
         self._handles = [pub.handle for pub in self._streams]
         self._pub_diag = self.create_publisher(DiagnosticArray, 'diagnostics', qos.DIAGNOSTICS)
@@ -246,9 +247,9 @@ class Simulator(Node):
             # What Publisher.publish(bytes) does, without its per-message checks, and only to
             # topics someone subscribes to (volatile: a message no reader matches goes nowhere).
             handles = self._handles
-            with handles[0], handles[1], handles[2], handles[3]:
+            with handles[0], handles[1], handles[2], handles[3], handles[4]:
                 targets = [(h, i) for i, h in enumerate(handles)
-                           if (i < 3 or self.cfg['publish_clock']) and h.get_subscription_count()]
+                           if (i < 4 or self.cfg['publish_clock']) and h.get_subscription_count()]
                 for frame in frames:
                     for handle, i in targets:
                         handle.publish_raw(frame[i])

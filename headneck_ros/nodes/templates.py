@@ -103,7 +103,7 @@ def joint_state_template(names=JOINT_NAMES, frame_id='torso'):
 
 def vector6_template(frame_id='world'):
     """
-    Return (buffer, stamp offset, offset of the 6 doubles) of a TwistStamped or AccelStamped.
+    Return (buffer, stamp offset, offset of the 6 doubles) of a Twist-, Accel- or WrenchStamped.
 
     Parameters
     ----------
@@ -113,7 +113,8 @@ def vector6_template(frame_id='world'):
     Returns
     -------
     tuple
-        bytearray and the offsets of the stamp and of linear.x (then y, z, angular x, y, z).
+        bytearray and the offsets of the stamp and of linear.x (then y, z, angular x, y, z;
+        for a wrench force x, y, z, torque x, y, z).
 
     """
     cdr = _Cdr()
@@ -148,20 +149,22 @@ class StreamEncoder:
     The messages of the simulator's output instants, a batch at a time.
 
     One instant is a JointState (q, u and the joint efforts), a TwistStamped and an
-    AccelStamped of the head (world x and z, angular y) and a rosgraph_msgs/Clock, all with
-    the instant's stamp.
+    AccelStamped of the head (world x and z, angular y), a WrenchStamped of the upper-neck load
+    (frame ``head``: force.x shear, force.z axial, torque.y moment) and a rosgraph_msgs/Clock,
+    all with the instant's stamp.
     """
 
     def __init__(self):
         js, self._js_stamp, self._js_arrays = joint_state_template()
         tw, self._tw_stamp, self._tw_data = vector6_template()
         ac, self._ac_stamp, self._ac_data = vector6_template()
+        nk, self._nk_stamp, self._nk_data = vector6_template('head')
         ck, self._ck_stamp = clock_template()
-        self._templates = tuple(bytes(buf) for buf in (js, tw, ac, ck))
+        self._templates = tuple(bytes(buf) for buf in (js, tw, ac, nk, ck))
 
-    def encode(self, stamps_ns, x, effort, twist, accel):
+    def encode(self, stamps_ns, x, effort, twist, accel, neck):
         """
-        Return the CDR messages of n instants: lists of bytes (joint, twist, accel, clock).
+        Return the CDR messages of n instants: lists of bytes (joint, twist, accel, neck, clock).
 
         Parameters
         ----------
@@ -173,6 +176,8 @@ class StreamEncoder:
             (n, 3) joint efforts.
         twist, accel : numpy.ndarray
             (n, 3) each: world x, world z and angular y of the head velocity, acceleration.
+        neck : numpy.ndarray
+            (n, 3) neck shear, axial force and moment (model.NECK_LOADS).
 
         """
         n = stamps_ns.shape[0]
@@ -180,16 +185,17 @@ class StreamEncoder:
         stamp['sec'], stamp['nanosec'] = np.divmod(stamps_ns, 1_000_000_000)
         stamp = stamp.view(np.uint8).reshape(n, 8)
         pos, vel, eff = self._js_arrays
-        js_t, tw_t, ac_t, ck_t = self._templates
+        js_t, tw_t, ac_t, nk_t, ck_t = self._templates
         vectors = []
-        for values in (twist, accel):
+        for values in (twist, accel, neck):
             six = np.zeros((n, 6))
-            six[:, 0::2] = values   # linear.x, linear.z, angular.y; the rest stays zero
+            six[:, 0::2] = values   # linear.x, linear.z, angular.y (force.x, force.z, torque.y)
             vectors.append(_doubles(six))
         return (
             _patched(js_t, n, ((self._js_stamp, stamp), (pos, _doubles(x[:, :3])),
                                (vel, _doubles(x[:, 3:])), (eff, _doubles(effort)))),
             _patched(tw_t, n, ((self._tw_stamp, stamp), (self._tw_data, vectors[0]))),
             _patched(ac_t, n, ((self._ac_stamp, stamp), (self._ac_data, vectors[1]))),
+            _patched(nk_t, n, ((self._nk_stamp, stamp), (self._nk_data, vectors[2]))),
             _patched(ck_t, n, ((self._ck_stamp, stamp),)),
         )
