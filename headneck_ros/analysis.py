@@ -33,6 +33,9 @@ The quantities and their sources (conventions of the package, README "Topics"):
 - HIC15, HIC36 (resultant head COM acceleration in g) and BrIC (sagittal, w_cy = 56.45 rad/s):
   :mod:`headneck_ros.metrics`.
 - neck joint torques: ``joint_states`` effort of ``neck_flexion`` and ``head_flexion`` (N m).
+- upper-neck loads (DESIGN.md section 6, the head on the neck in head axes): ``neck_load``
+  wrench.force.x shear (N, forward +), force.z axial (N, tension +), torque.y moment (N m,
+  flexion +), when the bag has it.
 - the applied load: the samples sent to ``simulator/wrench`` (geometry_msgs/WrenchStamped,
   force.x, force.z in N, torque.y in N m) and the ``load_input/impact`` commands
   (headneck_ros.input_load_analysis).
@@ -53,6 +56,9 @@ import numpy as np
 FROM_TOPIC = 'topic'
 FROM_VELOCITY = 'joint_states velocity'
 FROM_DIFFERENCES = 'finite differences of joint_states'
+NECK_PEAKS = (('neck_shear', 'peak_abs_neck_shear_n'), ('neck_axial', 'peak_abs_neck_axial_n'),
+              ('neck_moment', 'peak_abs_neck_moment_nm'))
+"""Series of the neck_load topic and the analyze keys of their peak |value| (N, N, N m)."""
 
 
 @dataclass
@@ -62,7 +68,8 @@ class Series:
 
     Each entry of ``quantities`` is ``(t, values)`` (s, SI units); names: ``xi``, ``psi``,
     ``chi``, ``head_angular_velocity``, ``head_angular_acceleration``, ``head_accel_x``,
-    ``head_accel_z``, ``head_accel_g`` (resultant, in g), ``neck_torque``, ``head_torque``.
+    ``head_accel_z``, ``head_accel_g`` (resultant, in g), ``neck_torque``, ``head_torque``, and
+    with a ``neck_load`` topic ``neck_shear``, ``neck_axial``, ``neck_moment``.
     """
 
     quantities: dict = field(default_factory=dict)
@@ -120,6 +127,11 @@ def series(bag):
     q['xi'], q['psi'], q['chi'] = (t, xi), (t, psi), (t, chi)
     q['neck_torque'] = (t, _column(js, 'neck_flexion', 2))
     q['head_torque'] = (t, _column(js, 'head_flexion', 2))
+    neck = _unique_stamps(bag.neck_load)
+    if neck is not None and len(neck):
+        for name, values in zip(model.NECK_LOADS, (neck.linear[:, 0], neck.linear[:, 2],
+                                                   neck.angular[:, 1])):
+            q[name] = (neck.t, values)
 
     if np.all(np.isfinite(xi_dot)) and np.all(np.isfinite(psi_dot)) and t.size:
         omega_js, omega_js_source = xi_dot + psi_dot, FROM_VELOCITY
@@ -241,6 +253,8 @@ def _analyze(bag, wrench):
         'bric': _finite(metrics.bric(omega)),
         'peak_abs_neck_torque_nm': _finite(metrics.peak_abs(q['neck_torque'][1])),
         'peak_abs_head_torque_nm': _finite(metrics.peak_abs(q['head_torque'][1])),
+        **{key: _finite(metrics.peak_abs(q[name][1])) if name in q else None
+           for name, key in NECK_PEAKS},
         **input_summary(wrench, _finite(t[0]) if t.size else None),
         'sources': dict(out.sources),
         'params': bag.params,

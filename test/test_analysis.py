@@ -38,13 +38,14 @@ import struct
 import subprocess
 import sys
 
-from headneck_ros import analysis, loads, metrics, params, solvers
+from headneck_ros import analysis, loads, metrics, model, params, solvers
 from headneck_ros.bag import (accel_stamped, joint_state, read_bag, recover_bag,
                               SegmentedBagWriter, twist_stamped, typestore, write_bag)
 from headneck_ros.commands import analyze
 from headneck_ros.input_streams import parse_frame
 from headneck_ros.load_commands import impact_samples, NS, to_stamp
-from headneck_ros.nodes.templates import clock_template, joint_state_template, vector6_template
+from headneck_ros.nodes.templates import (clock_template, joint_state_template, StreamEncoder,
+                                          vector6_template)
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 import numpy as np
@@ -533,3 +534,43 @@ def test_plot_shows_the_input_force_and_the_impact_zoom(tmp_path):
     assert any(text.startswith('HIC15 window') for text in legend)
     # The kinematics keep one shared time axis over the run.
     assert axes['xi (rad)'].get_xlim() == axes['head COM acceleration |a| (g)'].get_xlim()
+
+
+def test_neck_load_series_and_peaks(tmp_path):
+    """neck_load (the simulator's CDR) gives the neck_* series and their peaks in the table."""
+    impact = loads.Impact(force=(500.0, -200.0), point=(0.1, 0.02))
+    ref = solvers.solve(params.RunParams(), [impact], 0.3, RATE)
+    kin = ref.kinematics
+    twist, accel = (np.column_stack([kin[a], kin[b], kin[c]]) for a, b, c in (
+        ('head_vx', 'head_vz', 'head_omega'), ('head_ax', 'head_az', 'head_alpha')))
+    stamps = np.rint(ref.t * NS).astype(np.int64)
+    joints, _, _, necks, _ = StreamEncoder().encode(stamps, ref.x, ref.effort, twist, accel,
+                                                    ref.neck_load)
+    msgs = [(f'/{topic}', data) for i in range(ref.t.size)
+            for topic, data in (('joint_states', joints[i]), ('neck_load', necks[i]))]
+    path = tmp_path / 'run'
+    writer = SegmentedBagWriter(path, 'mcap')
+    tids = {topic: writer.add_topic(topic, msgtype) for topic, msgtype in (
+        ('/joint_states', TYPES['/joint_states']), ('/neck_load', WRENCH))}
+    for i, (topic, data) in enumerate(msgs):
+        writer.write(tids[topic], EPOCH_NS + int(stamps[i // 2]), data)
+    writer.close(timeout=60)
+    bag = read_bag(path)
+    q = analysis.series(bag).quantities
+    for i, name in enumerate(model.NECK_LOADS):
+        t, values = q[name]
+        np.testing.assert_allclose(t, ref.t, rtol=0, atol=1e-12)
+        np.testing.assert_array_equal(values, ref.neck_load[:, i])
+    result = analysis.analyze(bag)
+    for i, (name, key) in enumerate(analysis.NECK_PEAKS):
+        assert name == model.NECK_LOADS[i]
+        assert result[key] == np.abs(ref.neck_load[:, i]).max()
+    assert result['peak_abs_neck_moment_nm'] > 1.0
+    rows = dict(line.rsplit(None, 1) for line in analysis.format_table([result]).splitlines()
+                if line.startswith('peak |neck'))
+    assert rows['peak |neck moment| (N m)'] == f'{result["peak_abs_neck_moment_nm"]:.5g}'
+    assert rows['peak |neck shear| (N)'] == f'{result["peak_abs_neck_shear_n"]:.5g}'
+    # Without the topic: no series, the peaks are null.
+    _pulse_run(tmp_path / 'old')
+    old = analysis.analyze(read_bag(tmp_path / 'old'))
+    assert all(old[key] is None for _, key in analysis.NECK_PEAKS)

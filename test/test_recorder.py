@@ -30,6 +30,7 @@ import sys
 import time
 
 from headneck_ros.bag import load_params, PARAMS_KEY
+import numpy as np
 import pytest
 from rosbags.highlevel import AnyReader
 from rosbags.rosbag2 import Reader
@@ -219,3 +220,40 @@ def test_status_reports_what_is_received(tmp_path, procs):
     log, _ = recorder.communicate(timeout=5)
     assert recorder.returncode == 0, log
     assert len(recorded_sequence(bag)) == 500
+
+
+def test_default_topics_record_the_simulator_neck_load(tmp_path, procs):
+    """With the default topic list the bag holds neck_load (WrenchStamped) beside joint_states."""
+    from headneck_ros.bag import read_bag, WRENCH_STAMPED
+    from headneck_ros.nodes.observer import Observer
+    from headneck_ros.nodes.recorder import DEFAULT_TOPICS
+    assert 'neck_load' in DEFAULT_TOPICS
+    env = ros_env()
+    bag = tmp_path / 'run'
+    recorder = start_recorder(procs, env, bag)  # default topic list
+    sim = procs.start([sys.executable, '-m', 'headneck_ros.nodes.simulator'], env,
+                      stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
+    obs = Observer(int(env['ROS_DOMAIN_ID']))
+    try:
+        assert obs.wait(lambda: obs.count('recorder/status', '/neck_load received') > 300, 60), \
+            obs.status
+    finally:
+        obs.close()
+    recorder.send_signal(signal.SIGINT)
+    log, _ = recorder.communicate(timeout=5)
+    assert recorder.returncode == 0, log
+    sim.send_signal(signal.SIGINT)
+    sim.communicate(timeout=10)
+    read = read_bag(bag)
+    assert read.topics['/neck_load'] == WRENCH_STAMPED and read.counts['/neck_load'] > 300
+    stamps = np.rint(read.neck_load.t * 1e9).astype(np.int64)
+    assert np.all(np.diff(stamps) == 1_000_000)   # every output instant, as joint_states
+    js = set(np.rint(read.joint_states.t * 1e9).astype(np.int64).tolist())
+    assert set(stamps.tolist()) & js
+    # At rest upright: the head's weight in compression (DESIGN.md section 6).
+    assert np.allclose(read.neck_load.linear[:, 2], -4.0 * 9.81, rtol=1e-3)
+    with AnyReader([bag], default_typestore=TYPESTORE) as reader:
+        conns = [c for c in reader.connections if c.topic == '/neck_load']
+        frames = {reader.deserialize(raw, c.msgtype).header.frame_id
+                  for c, _, raw in itertools.islice(reader.messages(connections=conns), 10)}
+    assert frames == {'head'}

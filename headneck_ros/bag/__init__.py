@@ -20,7 +20,7 @@ Modules, each importable on its own:
 ==============  ==============================================================================
 common          typestore, topic and type names, file names, metadata.yaml parsing, run
                 parameters in custom_data and params.yaml
-messages        message builders (JointState, TwistStamped, AccelStamped), CDR, definitions
+messages        message builders (JointState, Twist-, Accel-, WrenchStamped), CDR, definitions
 cdr             fast numpy decoding of fixed-layout CDR payloads (layouts, template matching)
 decode          CDR payloads -> JointStates / StampedVectors (cdr, else the rosbags decoder)
 mcap_scan       one damage-tolerant MCAP record walk, for the reader and for recovery
@@ -38,11 +38,11 @@ The public names are re-exported here.
 
 from headneck_ros.bag.common import (ACCEL_STAMPED, JOINT_STATE, load_params, params_from_yaml,
                                      PARAMS_KEY, params_yaml, RawMessage, TWIST_STAMPED,
-                                     typestore, write_params_file)
+                                     typestore, WRENCH_STAMPED, write_params_file)
 from headneck_ros.bag.decode import (decode_joint_states, decode_stamped_vectors, JointStates,
                                      StampedVectors)
 from headneck_ros.bag.messages import (accel_stamped, joint_state, message_definition,
-                                       serialize, twist_stamped)
+                                       serialize, twist_stamped, wrench_stamped)
 from headneck_ros.bag.reader import Bag, RawBag, read_bag, read_raw
 from headneck_ros.bag.recover import FileReport, recover_bag, RecoveryReport
 from headneck_ros.bag.segments import SegmentInfo, TopicInfo, write_metadata
@@ -57,5 +57,6 @@ __all__ = [
     'PARAMS_KEY', 'params_from_yaml', 'params_yaml', 'RawBag', 'RawMessage',
     'read_bag', 'read_raw', 'recover_bag', 'RecoveryReport', 'SegmentedBagWriter',
     'SegmentInfo', 'serialize', 'StampedVectors', 'TopicInfo', 'TWIST_STAMPED',
-    'twist_stamped', 'typestore', 'write_bag', 'write_metadata', 'write_params_file',
+    'twist_stamped', 'typestore', 'WRENCH_STAMPED', 'wrench_stamped', 'write_bag',
+    'write_metadata', 'write_params_file',
 ]

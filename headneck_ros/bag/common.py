@@ -45,6 +45,7 @@ INFO_KEY = 'rosbag2_bagfile_information'
 JOINT_STATE = 'sensor_msgs/msg/JointState'
 TWIST_STAMPED = 'geometry_msgs/msg/TwistStamped'
 ACCEL_STAMPED = 'geometry_msgs/msg/AccelStamped'
+WRENCH_STAMPED = 'geometry_msgs/msg/WrenchStamped'
 
 PARAMS_KEY = 'headneck.params'
 """``custom_data`` key of the run parameters (YAML text of the flat parameter dict)."""

@@ -13,7 +13,7 @@
 # limitations under the License.
 
 """
-Decoding ``joint_states``, ``head_twist`` and ``head_accel`` CDR payloads into numpy series.
+Decoding ``joint_states``, ``head_twist``, ``head_accel``, ``neck_load`` CDR into numpy series.
 
 Rows sharing a fixed layout are decoded as columns by :mod:`headneck_ros.bag.cdr`; any other
 payload goes through the rosbags deserializer (Jazzy typestore), and an undecodable one is
@@ -24,7 +24,8 @@ from dataclasses import dataclass
 
 from headneck_ros.bag.cdr import (columns, decode_groups, group_by_length, joint_state_layout,
                                   stamps, vectors_layout)
-from headneck_ros.bag.common import JOINT_STATE, TWIST_STAMPED, typestore
+from headneck_ros.bag.common import (ACCEL_STAMPED, JOINT_STATE, TWIST_STAMPED, typestore,
+                                     WRENCH_STAMPED)
 from headneck_ros.params import JOINT_NAMES
 import numpy as np
 
@@ -54,10 +55,10 @@ class JointStates:
 @dataclass
 class StampedVectors:
     """
-    Decoded ``TwistStamped`` or ``AccelStamped`` series, sorted by stamp.
+    Decoded ``TwistStamped``, ``AccelStamped`` or ``WrenchStamped`` series, sorted by stamp.
 
-    ``t`` (n,) is header.stamp in s, ``linear`` and ``angular`` are (n, 3) (x, y, z),
-    ``log_time`` (n,) the bag's receive time in ns.
+    ``t`` (n,) is header.stamp in s, ``linear`` and ``angular`` are (n, 3) (x, y, z; of a
+    wrench: force and torque), ``log_time`` (n,) the bag's receive time in ns.
     """
 
     t: np.ndarray
@@ -101,14 +102,20 @@ def _vec_fast(rows, layout):
     return {'t': stamps(rows), 'linear': values[:, :3], 'angular': values[:, 3:]}
 
 
+# The message member holding the six numbers, and the names of its two vectors.
+_VECTORS = {TWIST_STAMPED: ('twist', 'linear', 'angular'),
+            ACCEL_STAMPED: ('accel', 'linear', 'angular'),
+            WRENCH_STAMPED: ('wrench', 'force', 'torque')}
+
+
 def _vec_slow_for(msgtype):
-    member = 'twist' if msgtype == TWIST_STAMPED else 'accel'
+    member, first, second = _VECTORS[msgtype]
 
     def slow(data):
         msg = typestore().deserialize_cdr(data, msgtype)
         body = getattr(msg, member)
         stamp = msg.header.stamp
-        lin, ang = body.linear, body.angular
+        lin, ang = getattr(body, first), getattr(body, second)
         return {'t': np.array([stamp.sec + stamp.nanosec * 1e-9]),
                 'linear': np.array([[lin.x, lin.y, lin.z]]),
                 'angular': np.array([[ang.x, ang.y, ang.z]])}
@@ -190,14 +197,15 @@ def decode_joint_states(batches, warnings=None):
 
 def decode_stamped_vectors(batches, msgtype, warnings=None):
     """
-    Decode TwistStamped or AccelStamped CDR payloads into arrays.
+    Decode TwistStamped, AccelStamped or WrenchStamped CDR payloads into arrays.
 
     Parameters
     ----------
     batches : iterable of (log_times, rows)
         As for :func:`decode_joint_states`.
     msgtype : str
-        :data:`TWIST_STAMPED` or :data:`ACCEL_STAMPED`.
+        :data:`TWIST_STAMPED`, :data:`ACCEL_STAMPED` or :data:`WRENCH_STAMPED` (force in
+        ``linear``, torque in ``angular``).
     warnings : list, optional
         Receives a line per group of undecodable (damaged) messages.
 

@@ -16,8 +16,8 @@
 Jazzy messages as rosbags typestore objects: builders, CDR serialisation, definitions.
 
 The builders make the messages of the project-wide topics (``joint_states``, ``head_twist``,
-``head_accel``) for tests and tools; :func:`message_definition` gives what a rosbag2 writer
-stores with a topic (definition text and RIHS01 hash), for any type.
+``head_accel``, ``neck_load``) for tests and tools; :func:`message_definition` gives what a
+rosbag2 writer stores with a topic (definition text and RIHS01 hash), for any type.
 """
 
 import math
@@ -25,7 +25,8 @@ import os
 from pathlib import Path
 import sys
 
-from headneck_ros.bag.common import ACCEL_STAMPED, JOINT_STATE, TWIST_STAMPED, typestore
+from headneck_ros.bag.common import (ACCEL_STAMPED, JOINT_STATE, TWIST_STAMPED, typestore,
+                                     WRENCH_STAMPED)
 from headneck_ros.errors import BagError
 from headneck_ros.params import JOINT_NAMES
 import numpy as np
@@ -123,6 +124,30 @@ def accel_stamped(t, linear, angular, frame_id='world'):
     types = typestore().types
     accel = types['geometry_msgs/msg/Accel'](linear=_vector3(linear), angular=_vector3(angular))
     return types[ACCEL_STAMPED](header=_header(t, frame_id), accel=accel)
+
+
+def wrench_stamped(t, force, torque, frame_id='head'):
+    """
+    Build a Jazzy ``geometry_msgs/msg/WrenchStamped``.
+
+    Parameters
+    ----------
+    t : float
+        header.stamp, s.
+    force, torque : array_like, shape (3,)
+        Force (N) and torque (N m).
+    frame_id : str
+        header.frame_id.
+
+    Returns
+    -------
+    object
+        The message.
+
+    """
+    types = typestore().types
+    wrench = types['geometry_msgs/msg/Wrench'](force=_vector3(force), torque=_vector3(torque))
+    return types[WRENCH_STAMPED](header=_header(t, frame_id), wrench=wrench)
 
 
 def serialize(msg):

@@ -15,10 +15,10 @@
 """
 Reading head-neck runs from rosbag2 bags (MCAP and sqlite3): decoded series or raw messages.
 
-:func:`read_bag` decodes ``joint_states``, ``head_twist`` and ``head_accel`` into numpy
-arrays (:mod:`headneck_ros.bag.decode`); :func:`read_raw` returns the serialised messages
-of chosen topics (what the applied-load analysis reads, and copies rewrite). Both accept a bag
-folder, its ``metadata.yaml`` or a single storage file (:mod:`headneck_ros.bag.locate`) and
+:func:`read_bag` decodes ``joint_states``, ``head_twist``, ``head_accel`` and ``neck_load``
+into numpy arrays (:mod:`headneck_ros.bag.decode`); :func:`read_raw` returns the serialised
+messages of chosen topics (what the applied-load analysis reads, and copies rewrite). Both accept
+a bag folder, its ``metadata.yaml`` or a single storage file (:mod:`headneck_ros.bag.locate`) and
 survive damage (:mod:`headneck_ros.bag.storage_scan`): a missing path, a folder that is not a
 bag, an empty or unreadable file, or a bag without the required topic raises
 :class:`~headneck_ros.errors.BagError` with a one-line message naming the file; a file readable
@@ -36,7 +36,8 @@ from pathlib import Path
 from headneck_ros import params as run_params
 from headneck_ros.bag.common import (ACCEL_STAMPED, custom_params_text, JOINT_STATE,
                                      METADATA_FILE, PARAMS_FILE, params_from_yaml,
-                                     parse_metadata, RawMessage, TWIST_STAMPED)
+                                     parse_metadata, RawMessage, TWIST_STAMPED,
+                                     WRENCH_STAMPED)
 from headneck_ros.bag.decode import (decode_joint_states, decode_stamped_vectors, JointStates,
                                      StampedVectors)
 from headneck_ros.bag.locate import locate
@@ -54,7 +55,8 @@ class Bag:
     ``topics`` maps each topic to its message type, ``counts`` to the number of its messages
     found in the storage files (every topic, decoded or not; absent if it could not be counted);
     ``params`` is the run's flat parameter dict (None if the bag has none); ``warnings`` lists
-    damage found (one line each, naming the file and where reading stopped).
+    damage found (one line each, naming the file and where reading stopped). ``neck_load``
+    holds the upper-neck load (force: shear x, axial z; torque y: moment).
     """
 
     path: Path
@@ -66,6 +68,7 @@ class Bag:
     joint_states: JointStates | None
     head_twist: StampedVectors | None
     head_accel: StampedVectors | None
+    neck_load: StampedVectors | None = None
     warnings: list = field(default_factory=list)
 
 
@@ -155,7 +158,8 @@ def read_bag(path, require_joint_states=True):
     Returns
     -------
     Bag
-        The decoded series (``head_twist`` / ``head_accel`` None when absent) and warnings.
+        The decoded series (``head_twist``, ``head_accel``, ``neck_load`` None when absent)
+        and warnings.
 
     Raises
     ------
@@ -169,7 +173,8 @@ def read_bag(path, require_joint_states=True):
         name = topic.strip('/').rsplit('/', 1)[-1]
         return (msgtype == JOINT_STATE and name == 'joint_states') \
             or (msgtype == TWIST_STAMPED and name == 'head_twist') \
-            or (msgtype == ACCEL_STAMPED and name == 'head_accel')
+            or (msgtype == ACCEL_STAMPED and name == 'head_accel') \
+            or (msgtype == WRENCH_STAMPED and name == 'neck_load')
 
     sinks = scan(layout, wanted)
     topics = _topics_of(sinks)
@@ -190,7 +195,8 @@ def read_bag(path, require_joint_states=True):
     if js_topic is not None:
         joint_states = decode_joint_states(batches_of(js_topic), decode_warnings)
     series = {}
-    for name, msgtype in (('head_twist', TWIST_STAMPED), ('head_accel', ACCEL_STAMPED)):
+    for name, msgtype in (('head_twist', TWIST_STAMPED), ('head_accel', ACCEL_STAMPED),
+                          ('neck_load', WRENCH_STAMPED)):
         topic = _pick(topics, name, msgtype)
         series[name] = None if topic is None else decode_stamped_vectors(
             batches_of(topic), msgtype, decode_warnings)
@@ -204,7 +210,7 @@ def read_bag(path, require_joint_states=True):
         raise BagError(f'{layout.path}: {problem}' + (f' [{where}]' if where else ''))
     params, _ = _params_of(layout, sinks, warnings)
     return Bag(layout.path, layout.storage, layout.files, topics, counts, params, joint_states,
-               series['head_twist'], series['head_accel'], warnings)
+               series['head_twist'], series['head_accel'], series['neck_load'], warnings)
 
 
 def read_raw(path, topics=None):

@@ -35,9 +35,9 @@ segment_duration    1.0          s; a segment file is closed after this long
 segment_size        67108864     bytes of message data after which a segment file is closed
 ==================  ===========  ===========================================================
 
-Default topics: joint_states, head_twist, head_accel, simulator/wrench, simulator/effort,
-load_input/impact, load_input/forcing, load_input/activation, load_input/head_load, /clock,
-diagnostics.
+Default topics: joint_states, head_twist, head_accel, neck_load, simulator/wrench,
+simulator/effort, load_input/impact, load_input/forcing, load_input/activation,
+load_input/head_load, /clock, diagnostics.
 
 QoS: reliable, volatile, keep last 10000 (headneck_ros.nodes.qos.RECORD). SIGINT or SIGTERM
 stops the spin; then the bag is closed with every message received. A killed recorder leaves a
@@ -72,9 +72,9 @@ from rclpy.parameter import parameter_value_to_python
 from rclpy.parameter_client import AsyncParameterClient
 
 DEFAULT_TOPICS = [
-    'joint_states', 'head_twist', 'head_accel', 'simulator/wrench', 'simulator/effort',
-    'load_input/impact', 'load_input/forcing', 'load_input/activation', 'load_input/head_load',
-    '/clock', 'diagnostics',
+    'joint_states', 'head_twist', 'head_accel', 'neck_load', 'simulator/wrench',
+    'simulator/effort', 'load_input/impact', 'load_input/forcing', 'load_input/activation',
+    'load_input/head_load', '/clock', 'diagnostics',
 ]
 GRAPH_PERIOD = 0.1
 PARAMS_NODE = 'simulator'
