@@ -40,6 +40,7 @@ dropped and only the instants due are integrated, as without it.
 import math
 
 from headneck_ros.solvers import Outcome
+from headneck_ros.transforms import P_ROM_MAX, P_ROM_MIN
 import numpy as np
 
 LOOKAHEAD = 0.1             # s of simulation time integrated past the instants due
@@ -86,6 +87,11 @@ class OutputBuffer:
         self.t_now = sim.t
         self.failed = None          # why the run stopped, once the instants taken reach it
         self.last_q = sim.x[:3].copy()   # q of the newest instant taken
+        # The most the neck and head went beyond their range of motion at the instants taken, rad
+        # (model.rom_overshoot).
+        self.rom_overshoot = np.zeros(2)
+        p = sim.parameters
+        self._rom = (p[P_ROM_MIN:P_ROM_MIN + 2], p[P_ROM_MAX:P_ROM_MAX + 2])
         self._checkpoint = (sim.t, sim.x.copy())
         self._drop()
 
@@ -94,6 +100,7 @@ class OutputBuffer:
         self._first = self.k + 1    # instant of self._frames[0]
         self._frames = ()
         self._q = np.empty((0, 3))
+        self._beyond = None         # (n, 2) rad beyond the range of the instants computed, or None
         self._failure = None        # (newest good instant, reason) found ahead
 
     @property
@@ -140,6 +147,9 @@ class OutputBuffer:
         if b > a:
             self.last_q = self._q[b - 1]
             self.k = upto
+            if self._beyond is not None:
+                self.rom_overshoot = np.maximum(self.rom_overshoot,
+                                                self._beyond[a:b].max(axis=0))
         self.t_now = t_target
         if upto < last and self._failure is not None:
             self.failed = self._failure[1]
@@ -167,7 +177,7 @@ class OutputBuffer:
         of the instants due (the limit bounds one advance: a shorter one may pass).
         """
         sim = self.sim
-        before = self._frames, self._q, self._first, self._checkpoint
+        before = self._frames, self._q, self._beyond, self._first, self._checkpoint
         self._checkpoint = (sim.t, sim.x.copy())
         self._ahead = min(self.lookahead, max(RAMP, RAMP * self._ahead))
         k0 = self.k_end
@@ -188,7 +198,7 @@ class OutputBuffer:
             n = int(np.argmin(good))
             reason = reason or f'non-finite output at t = {ks[n] / self.rate:.6f} s'
         if outcome is Outcome.STEP_LIMIT and ahead:
-            self._frames, self._q, self._first, self._checkpoint = before
+            self._frames, self._q, self._beyond, self._first, self._checkpoint = before
             self._ahead = 0
             return False
         if reason is not None:
@@ -197,12 +207,21 @@ class OutputBuffer:
         new = self.encode(stamps, rows[:n, 0:6], rows[:n, 6:9], rows[:n, 9:12],
                           rows[:n, 12:15], rows[:n, 15:18])
         keep = self.k + 1 - self._first
+        low, high = self._rom
+        beyond = np.maximum(np.maximum(rows[:n, :2] - high, low - rows[:n, :2]), 0.0)
+        if not beyond.any():
+            beyond = None
         if self._frames:
             self._frames = tuple(old[keep:] + list(add) for old, add in zip(self._frames, new))
             self._q = np.concatenate([self._q[keep:], rows[:n, :3]])
+            if beyond is not None or self._beyond is not None:
+                old = np.zeros((len(self._q) - n, 2)) if self._beyond is None \
+                    else self._beyond[keep:]
+                beyond = np.concatenate([old, np.zeros((n, 2)) if beyond is None else beyond])
         else:
             self._frames = tuple(list(add) for add in new)
             self._q = rows[:n, :3].copy()
+        self._beyond = beyond
         self._first = self.k + 1
         return True
 

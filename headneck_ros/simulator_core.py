@@ -206,6 +206,8 @@ class SimulatorCore:
             'rk4_fallbacks_non_finite': str(sim.non_finite_fallbacks),
             'holds': str(self.pacer.holds), 'input_timeouts': str(self.inputs.timeouts),
             'lag_resets': str(self.pacer.lag_resets), 'rejected': str(rejected),
+            'rom_overshoot_neck': f'{out.rom_overshoot[0]:.6f}',
+            'rom_overshoot_head': f'{out.rom_overshoot[1]:.6f}',
         }
         values.update({f'rejected_{kind}': str(n) for kind, n in self.rejected.items()})
         return level, message, values, stamp

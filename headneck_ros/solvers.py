@@ -101,11 +101,16 @@ def result(t, x, du, p, compiled, method, outcome=Outcome.SUCCESS, steps=0, fall
     Return the Result of a solution x (n, 6), du (n, 3) at ``t`` (n,).
 
     Adds the head kinematics, the joint efforts and the neck loads (headneck_ros.model.outputs:
-    paper eq. 18 and DESIGN.md sections 1 and 6) at the same instants.
+    paper eq. 18 and DESIGN.md sections 1 and 6) at the same instants, and in ``info``
+    ``rom_overshoot``: the most (rad, >= 0) that the neck and head went beyond their range of
+    motion at those instants (model.rom_overshoot).
     """
     effort, kin, neck = model.outputs(x, du, t, p, compiled)
+    info = dict(info or {})
+    # How far the neck and head went beyond their range of motion, rad (DESIGN.md section 6).
+    info['rom_overshoot'] = model.rom_overshoot(x[:, :3], p)
     return Result(t, x, du, dict(zip(model.KINEMATICS, kin.T)), method, effort, neck, outcome,
-                  steps, fallbacks, h_min, h_max, {} if info is None else info)
+                  steps, fallbacks, h_min, h_max, info)
 
 
 class Span(NamedTuple):

@@ -176,3 +176,19 @@ def test_a_failure_ahead_stops_the_run_after_the_good_instants(prefetch):
     assert out.take(0.2, 200) == []
     out.rewind()    # a failed run stays failed until a reset
     assert out.failed
+
+
+@pytest.mark.parametrize('rewind_every', (None, 7))
+def test_rom_overshoot_is_the_most_beyond_the_range_at_the_instants_taken(rewind_every):
+    """A 1600 N impact pushes the head past its flexion limit: the buffer reports by how much."""
+    impact = Impact(force=(1600.0, 0.0), start=0.02, duration=0.01)
+    out = buffer(loads=[impact])
+    _, values = stream(out, 60, rewind_every)
+    assert out.rom_overshoot.tolist() == [0.0, 0.0]   # not yet: the head is still moving up
+    _, values = stream(out, 300, rewind_every)
+    q = reference(RunParams(), [impact], 300)[:, :3]
+    m = RunParams().model
+    expect = [max(0.0, np.max(q[:, j] - m.rom_max[j]), np.max(m.rom_min[j] - q[:, j]))
+              for j in range(2)]
+    assert expect[1] > 0.05
+    np.testing.assert_allclose(out.rom_overshoot, expect, rtol=0, atol=1e-9)

@@ -98,6 +98,7 @@ def test_real_time_instants_are_due_by_the_wall_clock_and_exact():
     level, message, values, stamp = c.status()
     assert (level, message, stamp) == ('OK', 'ok', stamps[-1])
     assert set(values) >= {'sim_time', 'holds', 'input_timeouts', 'lag_resets', 'dtm_steps'}
+    assert (values['rom_overshoot_neck'], values['rom_overshoot_head']) == ('0.000000',) * 2
     assert {f'rejected_{kind}' for kind in REJECT_KINDS} <= set(values)
 
 

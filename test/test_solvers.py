@@ -279,6 +279,12 @@ def test_range_of_motion_stops_limit_flexion(force, limit):
     # Without the stops the head swings far past its range (issue 9: 106.6 and 174 deg).
     assert free > limit + 15.0
     assert result.fallbacks == 0
+    # The result records how far each joint went beyond its range.
+    m = ModelParams()
+    over = [max(0.0, np.max(result.x[:, j] - m.rom_max[j]), np.max(m.rom_min[j] - result.x[:, j]))
+            for j in range(2)]
+    assert min(over) > 0.0
+    np.testing.assert_array_equal(result.info['rom_overshoot'], over)
 
 
 def test_stops_off_is_the_linear_model():
