@@ -74,6 +74,66 @@ def dense_output(Q, U, order, t, samples, si, sj, C, out_x, out_a):
 
 
 @njit(cache=True)
+def step(x, t, target, order, safety, p, pieces, points, min_step, rk4_step, Q, U, W, F, x_new,
+         d1):
+    """
+    One step from (t, x) toward ``target``: DTM, or RK4 when the DTM step is not usable.
+
+    Fills Q, U with the step's transforms (:func:`headneck_ros.transforms.taylor`) and x_new
+    with the state at its end; the step ends at ``target`` or earlier, where the tolerance
+    (``safety``, ``order``) puts it (DESIGN.md section 4). Returns (h, end, use_rk4, ok,
+    non_finite, d0): ``ok`` False when the new state is not finite, ``non_finite`` when the
+    fallback was for non-finite coefficients; after an RK4 step d0 and d1 are du/dt at its
+    ends (its Hermite output, :func:`headneck_ros.rk4.hermite_out`).
+    """
+    h = target - t
+    taylor(x, t, False, order, p, pieces, points, Q, U, W, F)
+    x_norm = 1.0
+    for i in range(3):
+        x_norm = max(x_norm, abs(Q[i, 0]), abs(U[i, 0]))
+    rho = math.inf
+    ok = True
+    for k in (order - 1, order):
+        nk = 0.0
+        for i in range(3):
+            # Tested one by one: max() would pass over a NaN.
+            if not (math.isfinite(Q[i, k]) and math.isfinite(U[i, k])):
+                ok = False
+            nk = max(nk, abs(Q[i, k]), abs(U[i, k]))
+        if ok and nk > 0.0:
+            rho = min(rho, (x_norm / nk) ** (1.0 / k))
+    h_dtm = rho * safety
+    use_rk4 = not ok or not h_dtm >= min_step
+    non_finite = not ok
+    d0 = d1[:0]
+    if use_rk4:
+        h, target, d0 = rk4.bounded_step(x, t, target, rk4_step, p, pieces, points, Q, U, W, F,
+                                         x_new, d1)
+        # The end derivative enters the RK4 step's Hermite output: it must be finite too.
+        ok = rk4.finite(x_new) and rk4.finite(d1)
+    else:
+        if h_dtm < h:
+            h = h_dtm
+            target = t + h
+        for i in range(3):
+            qv = 0.0
+            uv = 0.0
+            for k in range(order, -1, -1):
+                qv = qv * h + Q[i, k]
+                uv = uv * h + U[i, k]
+            x_new[i] = qv
+            x_new[3 + i] = uv
+        ok = rk4.finite(x_new)
+    return h, target, use_rk4, ok, non_finite, d0
+
+
+@njit(cache=True)
+def safety_factor(order):
+    """Return e^(-0.7/(N-1)) / e^2, the step's safety factor (Jorba & Zou 2005)."""
+    return math.exp(-0.7 / (order - 1)) / math.e ** 2
+
+
+@njit(cache=True)
 def propagate(x0, t0, t_end, samples, order, p, pieces, points, breaks, max_step, min_step,
               rk4_step, max_steps, out_x, out_a):
     """
@@ -82,7 +142,8 @@ def propagate(x0, t0, t_end, samples, order, p, pieces, points, breaks, max_step
     ``samples`` (n,) sorted times in [t0, t_end]; out_x (n, 6) and out_a (n, 3) receive x and
     du/dt at them. Returns (t, x, outcome, steps, fallbacks, written, h_min, h_max,
     non_finite): fallbacks counts every RK4 fallback step, non_finite those whose Taylor
-    coefficients were not finite (the others had a step estimate below min_step).
+    coefficients were not finite (the others had a step estimate below min_step). Each step is
+    :func:`step`.
     """
     Q = np.zeros((3, order + 1))
     U = np.zeros((3, order + 1))
@@ -101,53 +162,20 @@ def propagate(x0, t0, t_end, samples, order, p, pieces, points, breaks, max_step
     h_min = math.inf
     h_max = 0.0
     outcome = SUCCESS
-    safety = math.exp(-0.7 / (order - 1)) / math.e ** 2
-    d0 = np.zeros(6)
+    safety = safety_factor(order)
     while t < t_end:
         if steps + fallbacks >= max_steps:
             outcome = STEP_LIMIT
             break
         target, bi = rk4.step_end(t, t_end, breaks, bi, max_step)
-        h = target - t
-        taylor(x, t, False, order, p, pieces, points, Q, U, W, F)
-        x_norm = 1.0
-        for i in range(3):
-            x_norm = max(x_norm, abs(Q[i, 0]), abs(U[i, 0]))
-        rho = math.inf
-        ok = True
-        for k in (order - 1, order):
-            nk = 0.0
-            for i in range(3):
-                # Tested one by one: max() would pass over a NaN.
-                if not (math.isfinite(Q[i, k]) and math.isfinite(U[i, k])):
-                    ok = False
-                nk = max(nk, abs(Q[i, k]), abs(U[i, k]))
-            if ok and nk > 0.0:
-                rho = min(rho, (x_norm / nk) ** (1.0 / k))
-        h_dtm = rho * safety
-        use_rk4 = not ok or not h_dtm >= min_step
+        h, target, use_rk4, ok, bad, d0 = step(x, t, target, order, safety, p, pieces, points,
+                                               min_step, rk4_step, Q, U, W, F, x_new, d1)
         if use_rk4:
-            if not ok:
-                non_finite += 1
             fallbacks += 1
-            h, target, d0 = rk4.bounded_step(x, t, target, rk4_step, p, pieces, points, Q, U,
-                                             W, F, x_new, d1)
-            # The end derivative enters the RK4 step's Hermite output: it must be finite too.
-            ok = rk4.finite(x_new) and rk4.finite(d1)
+            if bad:
+                non_finite += 1
         else:
-            if h_dtm < h:
-                h = h_dtm
-                target = t + h
             steps += 1
-            for i in range(3):
-                qv = 0.0
-                uv = 0.0
-                for k in range(order, -1, -1):
-                    qv = qv * h + Q[i, k]
-                    uv = uv * h + U[i, k]
-                x_new[i] = qv
-                x_new[3 + i] = uv
-            ok = rk4.finite(x_new)
         if not ok:
             outcome = NON_FINITE
             break
