@@ -20,7 +20,9 @@ given and a single power series about t = 0, kept to t^3 as in eqs. 49-56, diver
 t = 10 s (DESIGN.md section 3). What can be reproduced is the comparison they make: the same
 printed precision, DTM (multi-step, here) against RK4. The validation case starts from the
 tables' t = 0 values, (xi, psi, chi) = (3.0, 0.36012341, -1.0), at rest, under a one-term
-Fourier forcing of eq. 24 on each equation.
+Fourier forcing of eq. 24 on each equation, with the paper's joints: linear, without the
+range-of-motion stops (xi = 3 rad is far past them; the stop torque there, e^69 N m, is not a
+model of anything).
 """
 
 from dataclasses import replace
@@ -37,7 +39,7 @@ RK4_STEP = 1e-3                    # s
 
 def validation_case(variant):
     """Return (RunParams, loads) of the Tables 2-4 comparison for a model variant."""
-    run = params.RunParams(model=params.ModelParams(variant=variant),
+    run = params.RunParams(model=params.ModelParams(variant=variant, rom_moment=(0.0, 0.0)),
                            initial=params.InitialState(position=CASE_POSITION))
     forcing = [loads.FourierForcing(i, CASE_OMEGA, a=(amp,), b=(0.0,))
                for i, amp in enumerate(CASE_FORCING)]

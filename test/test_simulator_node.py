@@ -19,6 +19,7 @@ One simulator (and one load_input, for the impact) is started per module. The ch
 stamps and values, never on wall-clock speed.
 """
 
+from dataclasses import replace
 import math
 import subprocess
 import sys
@@ -31,7 +32,7 @@ from headneck_ros.loads import Impact, SampledWrench
 from headneck_ros.nodes import qos
 from headneck_ros.nodes.templates import (
     clock_template, joint_state_template, StreamEncoder, vector6_template)
-from headneck_ros.params import InitialState, RunParams
+from headneck_ros.params import InitialState, ModelParams, RunParams
 from headneck_ros.solvers import JOINT_NAMES, solve
 import numpy as np
 import pytest
@@ -43,6 +44,9 @@ from std_srvs.srv import SetBool, Trigger
 
 pytestmark = pytest.mark.ros
 MS = 1_000_000
+# The simulator of ``graph`` runs with linear joints (no range-of-motion stops): upright at rest
+# is then an exact equilibrium, so a run from a pulse start is the core solver's run from t = 0.
+LINEAR = RunParams(model=ModelParams(rom_moment=(0.0, 0.0)))
 
 
 @pytest.fixture(scope='module')
@@ -51,8 +55,8 @@ def graph(tmp_path_factory):
     logs = tmp_path_factory.mktemp('nodes')
     domain = domain_id(0)
     sim = NodeProcess('headneck_ros.nodes.simulator',
-                      ['--ros-args', '-p', 'publish_clock:=true'], domain,
-                      logs / 'simulator.log')
+                      ['--ros-args', '-p', 'publish_clock:=true', '-p',
+                       'model.rom_moment:=[0.0, 0.0]'], domain, logs / 'simulator.log')
     load = NodeProcess('headneck_ros.nodes.load_input', [], domain, logs / 'load_input.log')
     follower = Follower(domain)
     # head_twist, head_accel and /clock only while a test needs them: a Python follower of four
@@ -208,7 +212,7 @@ def test_impact_over_topic_equals_core_solver(graph):
     # solver's run from t = 0 with the same pulse.
     before = [m for m in msgs if stamp_ns(m.header.stamp) < start]
     assert all(not any(m.position) for m in before)
-    reference = solve(RunParams(), [Impact(force=(400.0, 0.0), start=0.0, duration=0.01)],
+    reference = solve(LINEAR, [Impact(force=(400.0, 0.0), start=0.0, duration=0.01)],
                       times=t)
     err = np.abs(x[:, :2] - reference.x[:, :2]).max(axis=1)
     assert err.max() <= 1e-6, (len(samples), np.argmax(err > 1e-6), t[:3], t[-3:],
@@ -217,8 +221,14 @@ def test_impact_over_topic_equals_core_solver(graph):
     sampled = SampledWrench(
         [(stamp_ns(m.header.stamp) - start) * 1e-9 for m in samples],
         [(m.wrench.force.x, m.wrench.force.z, m.wrench.torque.y) for m in samples])
-    exact = solve(RunParams(), [sampled], times=t)
+    exact = solve(LINEAR, [sampled], times=t)
     assert np.max(np.abs(x - exact.x)) <= 1e-9
+    # The head passed its flexion limit (0.26 rad; the stops are off, the range is not): the
+    # diagnostics report the excess, a running maximum over the instants published.
+    excess = np.max(x[:, 1]) - LINEAR.model.rom_max[1]
+    assert excess > 0.05
+    assert follower.wait_for(
+        lambda: float(_diagnostics(follower)['rom_overshoot_head']) >= excess - 1e-6, 10)
 
 
 def test_neck_load_stream_equals_core_solver(graph):
@@ -260,7 +270,7 @@ def test_neck_load_stream_equals_core_solver(graph):
         [(stamp_ns(m.header.stamp) - origin) * 1e-9 for m in samples],
         [(m.wrench.force.x, m.wrench.force.z, m.wrench.torque.y) for m in samples], point, frame)
     initial = InitialState(tuple(msgs[first].position), tuple(msgs[first].velocity))
-    reference = solve(RunParams(initial=initial), [sampled],
+    reference = solve(replace(LINEAR, initial=initial), [sampled],
                       times=(np.array(stamps) - origin) * 1e-9)
     scale = np.abs(reference.neck_load).max()
     assert np.abs(got - reference.neck_load).max() <= 1e-9 * scale, sim.log()[-2000:]
@@ -293,7 +303,7 @@ def test_slow_samples_hold_the_integrator(graph):
     x = np.array([list(m.position) for m in after])
     load = SampledWrench([s[0] * 1e-9 for s in samples], [(s[1], 0.0, 0.0) for s in samples],
                          point=(0.1, 0.02), frame='head')
-    reference = solve(RunParams(), [load], times=t)
+    reference = solve(LINEAR, [load], times=t)
     assert np.max(np.abs(x - reference.x[:, :3])) <= 1e-9, sim.log()[-3000:]
     assert np.max(np.abs(x[:, 0])) > 1e-3
     assert int(_diagnostics(follower)['holds']) > 0
@@ -331,7 +341,7 @@ def test_reset_returns_to_initial_state_with_monotonic_clock(graph):
     first = next(i for i, m in enumerate(msgs) if m.position[0] != 0.0)
     assert all(not any(m.position) for m in msgs[:first])
     t = (stamps[first:] - stamps[first]) * 1e-9 + 0.001
-    reference = solve(RunParams(initial=InitialState(position=(0.1, 0.0, 0.0))),
+    reference = solve(replace(LINEAR, initial=InitialState(position=(0.1, 0.0, 0.0))),
                       times=np.concatenate([[0.0], t]))
     x = np.array([list(m.position) for m in msgs[first:]])
     assert np.max(np.abs(x - reference.x[1:, :3])) <= 1e-9
