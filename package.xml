@@ -27,6 +27,10 @@
   <exec_depend>python3-numba</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
+  <!-- Palette PNGs of the study figures (Pillow, which matplotlib already needs). -->
+  <exec_depend>python3-pil</exec_depend>
+  <!-- DataFrames of the Python API (headneck_ros.simulate) and of the sweeps. -->
+  <exec_depend>python3-pandas</exec_depend>
   <exec_depend>python3-rosbags-pip</exec_depend>
 
   <test_depend>ament_copyright</test_depend>

@@ -33,6 +33,7 @@ VERBS = {
     'demo': 'Run the simulator and load_input nodes, inject an impact, report the peaks.',
     'analyze': 'Report head-injury metrics (HIC, BrIC, peaks) of recorded bags.',
     'bag': 'Bag utilities: recover a bag whose recording was killed.',
+    'study': "Vary one parameter, or run the paper's parametric studies, and report metrics.",
 }
 
 
@@ -67,6 +68,7 @@ def main(argv=None):
     verb = next((arg for arg in argv if not arg.startswith('-')), None)
     parser = build_parser(verb)
     args = parser.parse_args(argv)
+    args.argv = argv  # the command line, for outputs that say how they were made
     try:
         return args.main(args)
     except HeadneckError as error:

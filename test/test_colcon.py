@@ -74,6 +74,7 @@ def test_colcon_build_installs_executables_config_and_index(tmp_path):
 KEYS = {
     'numpy': 'python3-numpy', 'scipy': 'python3-scipy', 'numba': 'python3-numba',
     'yaml': 'python3-yaml', 'matplotlib': 'python3-matplotlib', 'rosbags': 'python3-rosbags-pip',
+    'PIL': 'python3-pil', 'pandas': 'python3-pandas',
     'rclpy': 'rclpy', 'rcl_interfaces': 'rcl_interfaces', 'std_msgs': 'std_msgs',
     'std_srvs': 'std_srvs', 'sensor_msgs': 'sensor_msgs', 'geometry_msgs': 'geometry_msgs',
     'diagnostic_msgs': 'diagnostic_msgs', 'visualization_msgs': 'visualization_msgs',
