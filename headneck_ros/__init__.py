@@ -12,4 +12,29 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Head-neck impact dynamics: model, DTM solver, ROS 2 nodes and bag analysis."""
+"""
+Head-neck impact dynamics: model, DTM solver, ROS 2 nodes and bag analysis.
+
+The Python API (README "Python API") is imported on first use, so that ``import headneck_ros``
+loads nothing heavy: ``headneck_ros.simulate`` (:func:`headneck_ros.api.simulate`).
+"""
+
+import importlib
+
+_LAZY = {
+    'simulate': 'headneck_ros.api',
+}
+"""Public name -> the module that defines it, imported at the first access (PEP 562)."""
+
+
+def __getattr__(name):
+    module = _LAZY.get(name)
+    if module is None:
+        raise AttributeError(f'module {__name__!r} has no attribute {name!r}')
+    value = getattr(importlib.import_module(module), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__():
+    return sorted([*globals(), *_LAZY])
