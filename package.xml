@@ -31,6 +31,14 @@
   <exec_depend>python3-pil</exec_depend>
   <!-- DataFrames of the Python API (headneck_ros.simulate) and of the sweeps. -->
   <exec_depend>python3-pandas</exec_depend>
+  <!-- Sweeps: progress bar (rosdep key python3-tqdm); Dask clusters, Parquet files and Sobol
+       indices have no rosdep key in ros/rosdistro (rosdep/python.yaml), so they are the pip
+       keys a local rosdep source would define; requirements.txt pins them. -->
+  <exec_depend>python3-tqdm</exec_depend>
+  <exec_depend>python3-dask-pip</exec_depend>
+  <exec_depend>python3-distributed-pip</exec_depend>
+  <exec_depend>python3-pyarrow-pip</exec_depend>
+  <exec_depend>python3-salib-pip</exec_depend>
   <exec_depend>python3-rosbags-pip</exec_depend>
 
   <test_depend>ament_copyright</test_depend>

@@ -34,6 +34,7 @@ VERBS = {
     'analyze': 'Report head-injury metrics (HIC, BrIC, peaks) of recorded bags.',
     'bag': 'Bag utilities: recover a bag whose recording was killed.',
     'study': "Vary one parameter, or run the paper's parametric studies, and report metrics.",
+    'sweep': 'Run many runs drawn from a distribution file; write their metrics as Parquet.',
 }
 
 

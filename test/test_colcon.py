@@ -74,7 +74,9 @@ def test_colcon_build_installs_executables_config_and_index(tmp_path):
 KEYS = {
     'numpy': 'python3-numpy', 'scipy': 'python3-scipy', 'numba': 'python3-numba',
     'yaml': 'python3-yaml', 'matplotlib': 'python3-matplotlib', 'rosbags': 'python3-rosbags-pip',
-    'PIL': 'python3-pil', 'pandas': 'python3-pandas',
+    'PIL': 'python3-pil', 'pandas': 'python3-pandas', 'tqdm': 'python3-tqdm',
+    'dask': 'python3-dask-pip', 'distributed': 'python3-distributed-pip',
+    'pyarrow': 'python3-pyarrow-pip', 'SALib': 'python3-salib-pip',
     'rclpy': 'rclpy', 'rcl_interfaces': 'rcl_interfaces', 'std_msgs': 'std_msgs',
     'std_srvs': 'std_srvs', 'sensor_msgs': 'sensor_msgs', 'geometry_msgs': 'geometry_msgs',
     'diagnostic_msgs': 'diagnostic_msgs', 'visualization_msgs': 'visualization_msgs',

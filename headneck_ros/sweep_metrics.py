@@ -1,0 +1,520 @@
+# Copyright 2026 headneck_ros developers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Compiled injury metrics of the sweep kernel, on the few samples of a run's DTM steps.
+
+The definitions are those of :mod:`headneck_ros.metrics` and :mod:`headneck_ros.run_metrics`
+(the reference, evaluated there on a dense grid that makes them exact). The sweep kernel
+(:mod:`headneck_ros.sweep_kernel`) samples each DTM step at a few instants only, so the
+piecewise-linear reading of the reference would be a few 1e-3 off; these functions read the
+same samples to higher order instead:
+
+- a signed peak is refined by the parabola through the largest sample and its neighbours;
+- HIC integrates |a| by piecewise quadratics (the mean of the two parabolas through each
+  interval's neighbours, fourth order) and refines the best pair of samples with the closed
+  forms of :func:`headneck_ros.metrics.hic` (an end inside a neighbouring interval);
+- a3ms measures {|a| >= A} with the level crossings read by parabolas (bisection on the
+  level for the piecewise-linear |a|, then secant steps);
+- DAMAGE solves the oscillator of :func:`headneck_ros.metrics.damage` exactly for a
+  piecewise-quadratic input through the samples, its peak refined where d' changes sign;
+- Nij is the peak of N(t) = F_z/F_zc + M_y/M_yc with the intercepts of the signs at t
+  (continuous, zero terms at the crossings), which is the largest of NTE, NTF, NCE and NCF.
+
+Two samples less than ``JUMP_GAP`` apart are the two sides of a load jump: no parabola and no
+interval neighbour reaches across them. No constant of another module is read as a global
+(numba would freeze it into this file's cache): the kernel passes them in ``consts``
+(:data:`CONSTS`, built from headneck_ros.metrics).
+"""
+
+import math
+
+from headneck_ros import metrics
+from numba import njit
+import numpy as np
+
+JUMP_GAP = 1e-8
+"""s: samples closer than this are the left and right limits of a load jump."""
+
+(C_G0, C_BRIC, C_NIJ_T, C_NIJ_C, C_NIJ_F, C_NIJ_E, C_DAMAGE_K, C_DAMAGE_A1, C_DAMAGE_BETA,
+ C_HIC15, C_HIC36, C_A3MS) = range(12)
+
+CONSTS = np.array([metrics.G0, metrics.BRIC_CRITICAL_WY, metrics.NIJ_TENSION,
+                   metrics.NIJ_COMPRESSION, metrics.NIJ_FLEXION, metrics.NIJ_EXTENSION,
+                   metrics.DAMAGE_KYY, metrics.DAMAGE_A1, metrics.DAMAGE_BETA,
+                   metrics.HIC15_WINDOW, metrics.HIC36_WINDOW, metrics.A3MS_DURATION])
+"""The metric constants, indexed by the C_* numbers, from headneck_ros.metrics."""
+
+_BISECTIONS = 30  # halvings of a step locating a DAMAGE extremum: d is flat there
+_WINDOW_SLACK = 1e-9  # as headneck_ros.metrics.acceleration: a window of exactly W counts
+
+
+@njit(cache=True, nogil=True)
+def _parabola_peak(t0, y0, t1, y1, t2, y2):
+    """Return the vertex (t, y) of the parabola through three points (t1 at y1 if none)."""
+    h0, h1 = t1 - t0, t2 - t1
+    d0, d1 = (y1 - y0) / h0, (y2 - y1) / h1
+    curv = (d1 - d0) / (h0 + h1)          # the leading coefficient
+    if curv == 0.0:
+        return t1, y1
+    # y = y1 + b (t - t1) + curv (t - t1)^2, b the slope at t1.
+    b = d0 + curv * h0
+    s = -b / (2.0 * curv)
+    if s < -h0 or s > h1:
+        return t1, y1
+    return t1 + s, y1 + b * s + curv * s * s
+
+
+@njit(cache=True, nogil=True)
+def signed_peak(t, y, n):
+    """
+    Return the value of largest magnitude of y[:n] with its sign, refined between samples.
+
+    The largest |sample| and its neighbours (when not across a jump) give a parabola; its
+    vertex is taken when it lies between the neighbours and is larger. NaN for n = 0.
+    """
+    if n == 0:
+        return math.nan
+    j = 0
+    for i in range(1, n):
+        if abs(y[i]) > abs(y[j]):
+            j = i
+    best = y[j]
+    if 0 < j < n - 1 and t[j] - t[j - 1] > JUMP_GAP and t[j + 1] - t[j] > JUMP_GAP:
+        _, v = _parabola_peak(t[j - 1], y[j - 1], t[j], y[j], t[j + 1], y[j + 1])
+        if abs(v) > abs(best) and v * best > 0.0:
+            best = v
+    return best
+
+
+@njit(cache=True, nogil=True)
+def cumulative_integral(t, a, n, out):
+    """
+    Write F_i = int_t0^ti a dt into out[:n], each interval by piecewise quadratics.
+
+    An interval's integral is the mean of those of the parabolas through it and its left and
+    its right neighbour (either alone where the other is missing or across a jump, the
+    trapezoid where both are): fourth order on a smooth stretch.
+    """
+    out[0] = 0.0
+    for i in range(n - 1):
+        h = t[i + 1] - t[i]
+        total = 0.0
+        count = 0
+        if h > JUMP_GAP:
+            if i > 0 and t[i] - t[i - 1] > JUMP_GAP:
+                h0, h1 = t[i] - t[i - 1], h
+                y0, y1, y2 = a[i - 1], a[i], a[i + 1]
+                total += h1 / (6.0 * h0 * (h0 + h1)) * (
+                    3.0 * h0 * h0 * (y1 + y2) + 4.0 * h0 * h1 * y1 + 2.0 * h0 * h1 * y2
+                    - h1 * h1 * (y0 - y1))
+                count += 1
+            if i + 2 < n and t[i + 2] - t[i + 1] > JUMP_GAP:
+                h0, h1 = h, t[i + 2] - t[i + 1]
+                y0, y1, y2 = a[i], a[i + 1], a[i + 2]
+                total += h0 / (6.0 * h1 * (h0 + h1)) * (
+                    h0 * h0 * (y1 - y2) + 2.0 * h0 * h1 * y0 + 4.0 * h0 * h1 * y1
+                    + 3.0 * h1 * h1 * (y0 + y1))
+                count += 1
+        if count == 0:
+            out[i + 1] = out[i] + 0.5 * h * (a[i] + a[i + 1])
+        else:
+            out[i + 1] = out[i] + total / count
+
+
+@njit(cache=True, nogil=True)
+def _hic_value(d, integral):
+    """Return d (I/d)^2.5 (0 where I or d is not positive)."""
+    if not (integral > 0.0 and d > 0.0):
+        return 0.0
+    m = integral / d
+    return d * m * m * math.sqrt(m)
+
+
+@njit(cache=True, nogil=True)
+def _roots(qa, qb, qc):
+    """Both real roots of qa x^2 + qb x + qc (NaN where none), the stable form of metrics."""
+    disc = qb * qb - 4.0 * qa * qc
+    if not disc >= 0.0:
+        return math.nan, math.nan
+    q = -0.5 * (qb + (1.0 if qb >= 0.0 else -1.0) * math.sqrt(disc))
+    r1 = q / qa if qa != 0.0 else math.nan
+    r2 = qc / q if q != 0.0 else math.nan
+    return r1, r2
+
+
+@njit(cache=True, nogil=True)
+def _f_at(t, a, big_f, n, time, seg):
+    """F at ``time`` inside segment seg (a linear there), from the sample's F."""
+    x = time - t[seg]
+    slope = (a[seg + 1] - a[seg]) / (t[seg + 1] - t[seg])
+    return big_f[seg] + a[seg] * x + 0.5 * slope * x * x
+
+
+@njit(cache=True, nogil=True)
+def _refine_pair(t, a, big_f, n, limit, p, q, best):
+    """
+    Best HIC with t1 in segment p and t2 in segment q (p <= q), ends free (metrics.hic).
+
+    The closed forms of headneck_ros.metrics.acceleration: one end on a sample and the other
+    at a(t_end) d = 0.6 I, both inside at a(t1) = a(t2) = 0.6 I / d, and d = W with
+    a(t1) = a(t1 + W).
+    """
+    hp, hq = t[p + 1] - t[p], t[q + 1] - t[q]
+    if hp <= JUMP_GAP or hq <= JUMP_GAP:
+        return best
+    sp, sq = (a[p + 1] - a[p]) / hp, (a[q + 1] - a[q]) / hq
+    ap, aq = a[p], a[q]
+    for i in (p, p + 1):
+        # t1 = t_i, t2 = t_q + x: a(t2) d = 0.6 I.
+        d0, i0 = t[q] - t[i], big_f[q] - big_f[i]
+        r1, r2 = _roots(0.7 * sq, 0.4 * aq + sq * d0, aq * d0 - 0.6 * i0)
+        for x in (r1, r2):
+            d = d0 + x
+            if x > 0.0 and x < hq and d > 0.0 and d <= limit:
+                best = max(best, _hic_value(d, i0 + aq * x + 0.5 * sq * x * x))
+    for j in (q, q + 1):
+        # t1 = t_p + x, t2 = t_j: a(t1) d = 0.6 I.
+        d1, i1 = t[j] - t[p], big_f[j] - big_f[p]
+        r1, r2 = _roots(-0.7 * sp, -0.4 * ap + sp * d1, ap * d1 - 0.6 * i1)
+        for x in (r1, r2):
+            d = d1 - x
+            if x > 0.0 and x < hp and d > 0.0 and d <= limit:
+                best = max(best, _hic_value(d, i1 - ap * x - 0.5 * sp * x * x))
+    spq = sp * sq
+    if q > p and spq != 0.0:
+        dt, df = t[q] - t[p], big_f[q] - big_f[p]
+        r1, r2 = _roots(0.7 * (sp - sq), dt * spq - aq * sp + ap * sq,
+                        0.3 * aq * aq * sp - 0.3 * ap * ap * sq - 0.6 * df * spq)
+        for m in (r1, r2):
+            x1, x2 = (m - ap) / sp, (m - aq) / sq
+            d = dt + x2 - x1
+            if x1 > 0.0 and x1 < hp and x2 > 0.0 and x2 < hq and d > 0.0 and d <= limit:
+                integral = df + aq * x2 + 0.5 * sq * x2 * x2 - ap * x1 - 0.5 * sp * x1 * x1
+                best = max(best, _hic_value(d, integral))
+    return best
+
+
+@njit(cache=True, nogil=True)
+def _segment_of(t, n, time, start):
+    """Return the segment s (t_s <= time < t_s+1) searching up from ``start``."""
+    s = start
+    while s < n - 2 and t[s + 1] <= time:
+        s += 1
+    return s
+
+
+@njit(cache=True, nogil=True)
+def hic(t, a, big_f, n, window):
+    """
+    HIC of |a| (g) on t[:n] with window <= ``window``: pairs of samples, then refinement.
+
+    ``big_f`` is :func:`cumulative_integral` of a. The pairs are visited by start sample in
+    the order of their bound W max(a over the window)^2.5 and stop when it falls below the
+    best; windows of exactly W (t2 = t1 + W) are included. The best pair is refined with its
+    ends free in the neighbouring segments (:func:`_refine_pair`).
+    """
+    if n < 2:
+        return 0.0
+    limit = window * (1.0 + _WINDOW_SLACK)
+    bound = np.empty(n)
+    j = 0
+    for i in range(n):
+        # max of the samples from i through the first sample past t_i + W (a bound of a over
+        # the window, the interpolation being linear).
+        j = max(j, i)
+        while j < n - 1 and t[j] - t[i] <= limit:
+            j += 1
+        m = 0.0
+        for k in range(i, j + 1):
+            m = max(m, a[k])
+        bound[i] = min(limit, t[n - 1] - t[i]) * m * m * math.sqrt(m)
+    order = np.argsort(-bound)
+    best, bi, bj = 0.0, -1, -1
+    for r in range(n):
+        i = order[r]
+        if bound[i] < best * (1.0 - 1e-9) or bound[i] == 0.0:
+            break
+        j = i + 1
+        while j < n and t[j] - t[i] <= limit:
+            v = _hic_value(t[j] - t[i], big_f[j] - big_f[i])
+            if v > best:
+                best, bi, bj = v, i, j
+            j += 1
+        if j < n:
+            # The window of exactly W from t_i, ending inside segment j - 1.
+            end = t[i] + window
+            if end < t[n - 1]:
+                s = _segment_of(t, n, end, max(j - 1, i))
+                v = _hic_value(window, _f_at(t, a, big_f, n, end, s) - big_f[i])
+                if v > best:
+                    best, bi, bj = v, i, s
+    if bi < 0:
+        return 0.0
+    for p in range(max(bi - 2, 0), min(bi + 2, n - 1)):
+        for q in range(max(bj - 2, p), min(bj + 2, n - 1)):
+            best = _refine_pair(t, a, big_f, n, limit, p, q, best)
+    return best
+
+
+@njit(cache=True, nogil=True)
+def _measure_above(t, a, n, level):
+    """Return the measure of {t: a(t) >= level} of the piecewise-linear a (exact)."""
+    total = 0.0
+    for i in range(n - 1):
+        lo, hi = min(a[i], a[i + 1]), max(a[i], a[i + 1])
+        h = t[i + 1] - t[i]
+        if level <= lo:
+            total += h
+        elif level < hi:
+            total += h * (hi - level) / (hi - lo)
+    return total
+
+
+@njit(cache=True, nogil=True)
+def _crossing(t, a, n, i, level):
+    """
+    Return where a reaches ``level`` in [t_i, t_i+1], by the parabolas through its neighbours.
+
+    The mean of the crossings of the parabolas through (i-1, i, i+1) and (i, i+1, i+2) that
+    fall in the interval (not across a jump); the linear one where neither does.
+    """
+    total = 0.0
+    count = 0
+    for first in (i - 1, i):
+        if first < 0 or first + 2 >= n:
+            continue
+        t0, t1, t2 = t[first], t[first + 1], t[first + 2]
+        if t1 - t0 <= JUMP_GAP or t2 - t1 <= JUMP_GAP:
+            continue
+        y0, y1, y2 = a[first], a[first + 1], a[first + 2]
+        d0, d1 = (y1 - y0) / (t1 - t0), (y2 - y1) / (t2 - t1)
+        curv = (d1 - d0) / (t2 - t0)
+        # y = y0 + d0 (x - t0) + curv (x - t0) (x - t1) = level, with x - t_i = s.
+        ti = t[i]
+        # In powers of s = x - ti: c2 s^2 + c1 s + c0.
+        u0, u1 = ti - t0, ti - t1
+        c2 = curv
+        c1 = d0 + curv * (u0 + u1)
+        c0 = y0 + d0 * u0 + curv * u0 * u1 - level
+        r1, r2 = _roots(c2, c1, c0) if c2 != 0.0 else (math.nan, -c0 / c1 if c1 != 0.0
+                                                       else math.nan)
+        h = t[i + 1] - ti
+        for r in (r1, r2):
+            if r >= 0.0 and r <= h:
+                total += ti + r
+                count += 1
+                break
+    if count == 0:
+        return t[i] + (t[i + 1] - t[i]) * (level - a[i]) / (a[i + 1] - a[i])
+    return total / count
+
+
+@njit(cache=True, nogil=True)
+def _measure_above_smooth(t, a, n, level):
+    """Return the measure of {a >= level}, the crossings located by :func:`_crossing`."""
+    total = 0.0
+    for i in range(n - 1):
+        lo, hi = min(a[i], a[i + 1]), max(a[i], a[i + 1])
+        h = t[i + 1] - t[i]
+        if level <= lo:
+            total += h
+        elif level < hi:
+            x = _crossing(t, a, n, i, level)
+            total += (t[i + 1] - x) if a[i + 1] > a[i] else (x - t[i])
+    return total
+
+
+@njit(cache=True, nogil=True)
+def a3ms(t, a, n, duration):
+    """
+    Return the largest level A with |{t : a(t) >= A}| >= duration.
+
+    As :func:`headneck_ros.metrics.a3ms` (FMVSS 208 S6.3, cumulative): bisection on A for the
+    piecewise-linear a, then secant steps with the crossings read by parabolas
+    (:func:`_measure_above_smooth`). NaN when the record is shorter than ``duration``.
+    """
+    if n < 2 or t[n - 1] - t[0] < duration * (1.0 - _WINDOW_SLACK):
+        return math.nan
+    target = duration * (1.0 - _WINDOW_SLACK)
+    lo, hi = 0.0, 0.0
+    for i in range(n):
+        hi = max(hi, a[i])
+    if _measure_above(t, a, n, hi) >= target:
+        return hi
+    top = hi
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        if _measure_above(t, a, n, mid) >= target:
+            lo = mid
+        else:
+            hi = mid
+        if hi - lo <= 1e-13 * hi:
+            break
+    # Secant on the smooth measure, from the linear answer.
+    x0, x1 = lo, lo * (1.0 - 1e-3)
+    f0 = _measure_above_smooth(t, a, n, x0) - target
+    f1 = _measure_above_smooth(t, a, n, x1) - target
+    for _ in range(4):
+        if f1 == f0:
+            break
+        x2 = x1 - f1 * (x1 - x0) / (f1 - f0)
+        if not (x2 > 0.0 and x2 < top):
+            break
+        x0, f0 = x1, f1
+        x1, f1 = x2, _measure_above_smooth(t, a, n, x2) - target
+        if abs(x1 - x0) <= 1e-12 * x1:
+            break
+    return x1 if abs(f1) < abs(f0) or f1 == f0 else x0
+
+
+@njit(cache=True, nogil=True)
+def _transition(k, c, tau):
+    """Entries (p11, p12, p21, p22) of e^(A tau), A = [[0, 1], [-k, -c]] (metrics.brain)."""
+    q = 0.25 * c * c - k
+    if q < 0.0:
+        w = math.sqrt(-q)
+        cc, ss = math.cos(w * tau), math.sin(w * tau) / w
+    elif q > 0.0:
+        w = math.sqrt(q)
+        cc, ss = math.cosh(w * tau), math.sinh(w * tau) / w
+    else:
+        cc, ss = 1.0, tau
+    e = math.exp(-0.5 * c * tau)
+    return e * (cc + 0.5 * c * ss), e * ss, -k * e * ss, e * (cc - 0.5 * c * ss)
+
+
+@njit(cache=True, nogil=True)
+def _osc_state(k, c, d0, v0, u0, u1, u2, tau):
+    """
+    (d, d') at tau into a step from (d0, v0) with the input u0 + u1 tau + u2 tau^2 (exact).
+
+    The particular solution A + B tau + C tau^2 (C = u2/k, B = (u1 - 2 c C)/k,
+    A = (u0 - c B - 2 C)/k) plus e^(A tau) times the initial difference.
+    """
+    cc = u2 / k
+    bb = (u1 - 2.0 * c * cc) / k
+    aa = (u0 - c * bb - 2.0 * cc) / k
+    p11, p12, p21, p22 = _transition(k, c, tau)
+    hd, hv = d0 - aa, v0 - bb
+    return (p11 * hd + p12 * hv + aa + tau * (bb + tau * cc),
+            p21 * hd + p22 * hv + bb + 2.0 * cc * tau)
+
+
+@njit(cache=True, nogil=True)
+def _curvature(t, y, n, i):
+    """Return the mean second-order coefficient of the parabolas through interval i's sides."""
+    total = 0.0
+    count = 0
+    for first in (i - 1, i):
+        if first < 0 or first + 2 >= n:
+            continue
+        h0, h1 = t[first + 1] - t[first], t[first + 2] - t[first + 1]
+        if h0 <= JUMP_GAP or h1 <= JUMP_GAP:
+            continue
+        total += ((y[first + 2] - y[first + 1]) / h1 - (y[first + 1] - y[first]) / h0) \
+            / (h0 + h1)
+        count += 1
+    return total / count if count else 0.0
+
+
+@njit(cache=True, nogil=True)
+def damage(t, alpha, n, k, a1, beta):
+    """
+    DAMAGE of alpha on t[:n]: beta max|d| of d'' + a1 k d' + k d = alpha (metrics.damage).
+
+    From rest at t[0], solved exactly for a piecewise-quadratic alpha through the samples
+    (each interval's parabola has the mean curvature of its neighbours' parabolas: third
+    order on a smooth stretch, where metrics.damage's first-order hold needs denser samples);
+    steps longer than a quarter of the damped period are split. The largest |d| is refined
+    where d' changes sign near it (bisection on the closed form).
+    """
+    if n < 2:
+        return 0.0
+    c = a1 * k
+    q = 0.25 * c * c - k
+    max_h = 0.5 * math.pi / math.sqrt(-q) if q < 0.0 else math.inf
+    d = v = 0.0
+    peak = 0.0
+    last_h = -1.0
+    p11 = p12 = p21 = p22 = 0.0
+    for i in range(n - 1):
+        h_all = t[i + 1] - t[i]
+        if h_all <= 0.0:
+            continue
+        pieces = 1 if h_all <= max_h else int(math.ceil(h_all / max_h))
+        h = h_all / pieces
+        u2 = _curvature(t, alpha, n, i) if h_all > JUMP_GAP else 0.0
+        u1 = (alpha[i + 1] - alpha[i]) / h_all - u2 * h_all
+        if h != last_h:
+            p11, p12, p21, p22 = _transition(k, c, h)
+            last_h = h
+        for sub in range(pieces):
+            tau0 = h * sub
+            w0 = alpha[i] + tau0 * (u1 + tau0 * u2)
+            w1 = u1 + 2.0 * u2 * tau0
+            cc = u2 / k
+            bb = (w1 - 2.0 * c * cc) / k
+            aa = (w0 - c * bb - 2.0 * cc) / k
+            d_start, v_start = d, v
+            hd, hv = d - aa, v - bb
+            d = p11 * hd + p12 * hv + aa + h * (bb + h * cc)
+            v = p21 * hd + p22 * hv + bb + 2.0 * cc * h
+            peak = max(peak, abs(d))
+            if v_start * v < 0.0 and max(abs(d), abs(d_start)) > 0.8 * peak:
+                # An extremum of d inside this piece, near the largest so far: bisection on d'.
+                lo, hi = 0.0, h
+                for _ in range(_BISECTIONS):
+                    mid = 0.5 * (lo + hi)
+                    _, vm = _osc_state(k, c, d_start, v_start, w0, w1, u2, mid)
+                    if (vm > 0.0) == (v_start > 0.0):
+                        lo = mid
+                    else:
+                        hi = mid
+                de, _ = _osc_state(k, c, d_start, v_start, w0, w1, u2, 0.5 * (lo + hi))
+                peak = max(peak, abs(de))
+    return beta * peak
+
+
+@njit(cache=True, nogil=True)
+def nij_series(fz, my, n, consts, out):
+    """Write N(t) = F_z/F_zc + M_y/M_yc, intercepts by sign (metrics.nij), into out[:n]."""
+    for i in range(n):
+        f = fz[i] / consts[C_NIJ_T] if fz[i] >= 0.0 else -fz[i] / consts[C_NIJ_C]
+        m = my[i] / consts[C_NIJ_F] if my[i] >= 0.0 else -my[i] / consts[C_NIJ_E]
+        out[i] = f + m
+
+
+@njit(cache=True, nogil=True)
+def nij_peak(t, fz, my, nij, n):
+    """
+    Return max N(t): the largest sample, refined by a parabola where fz and my keep their signs.
+
+    N is continuous and, between crossings of fz and my, smooth: its maximum over the four
+    combinations is the Nij of metrics.nij.
+    """
+    if n == 0:
+        return math.nan
+    j = 0
+    for i in range(1, n):
+        if nij[i] > nij[j]:
+            j = i
+    best = nij[j]
+    if 0 < j < n - 1 and t[j] - t[j - 1] > JUMP_GAP and t[j + 1] - t[j] > JUMP_GAP:
+        same = (fz[j - 1] >= 0.0) == (fz[j] >= 0.0) == (fz[j + 1] >= 0.0) and \
+            (my[j - 1] >= 0.0) == (my[j] >= 0.0) == (my[j + 1] >= 0.0)
+        if same:
+            _, v = _parabola_peak(t[j - 1], nij[j - 1], t[j], nij[j], t[j + 1], nij[j + 1])
+            best = max(best, v)
+    return best
