@@ -330,7 +330,7 @@ def _run_local(batch, t_end, workers, chunk, bar):
     return results
 
 
-def _run_dask(batch, t_end, scheduler, chunk, bar, workers):
+def _run_dask(batch, t_end, scheduler, chunk, bar, workers, timeout=30):
     try:
         from dask.distributed import as_completed, Client, LocalCluster
     except ImportError as error:  # pragma: no cover - a declared dependency
@@ -342,7 +342,7 @@ def _run_dask(batch, t_end, scheduler, chunk, bar, workers):
                                    processes=True, dashboard_address=None)
             client = Client(cluster)
         else:
-            client = Client(scheduler, timeout=30)
+            client = Client(scheduler, timeout=timeout)
     except (OSError, TimeoutError) as error:
         if cluster is not None:
             cluster.close()
