@@ -138,3 +138,13 @@ def test_quotes_are_verbatim_from_the_paper():
     for claim in paper_claims.CLAIMS:
         for part in claim.quote.split(' ... '):
             assert ' '.join(part.split()) in paper, claim.name
+
+
+def test_the_committed_report_matches_a_fresh_run(report):
+    """docs/paper_claims.md is generated: its tables and verdicts equal this run's."""
+    committed = pathlib.Path(__file__).resolve().parents[1] / 'docs' / 'paper_claims.md'
+    docs = sections(committed.read_text(encoding='utf-8'))
+    for name, body in sections(report[1]).items():
+        assert table_rows(docs[name]) == table_rows(body), name
+        verdict = re.search(r'\*\*Verdict: [a-z]+\.\*\*', body).group(0)
+        assert verdict in docs[name], name

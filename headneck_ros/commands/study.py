@@ -56,8 +56,8 @@ def add_arguments(parser):
 
 
 def _print_run(key, run):
-    text = ', '.join(f'{m} {run.metrics.values[m]:.4g} {run_metrics.UNITS[m]}'
-                     for m in SUMMARY)
+    units = {m: '' if u == '1' else f' {u}' for m, u in run_metrics.UNITS.items()}
+    text = ', '.join(f'{m} {run.metrics.values[m]:.4g}{units[m]}' for m in SUMMARY)
     print(f'{study.label(key, run.value)}: {text}; {run.outcome}')
 
 
