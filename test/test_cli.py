@@ -14,12 +14,13 @@
 
 """The headneck command line: outputs, --help, and one-line errors for bad input."""
 
+import json
 import os
 import re
 import subprocess
 import sys
 
-from headneck_ros import cli, loads, params, solvers, validation
+from headneck_ros import cli, loads, params, run_metrics, solvers, validation
 import numpy as np
 import pytest
 
@@ -42,6 +43,53 @@ def test_simulate_writes_csv_equal_to_solver(tmp_path):
     assert data.shape == (151, len(header.split(',')))
     ref = solvers.solve(params.RunParams(), [loads.Impact(force=(300.0, 50.0))], 0.3, 500)
     np.testing.assert_allclose(data[:, 1:7], ref.x, rtol=1e-10, atol=1e-12)
+
+
+def test_simulate_impact_point_frame_moment_and_set(tmp_path):
+    out = tmp_path / 'run.csv'
+    rc = cli.main(['simulate', '--t-end', '0.2', '--impact-force', '300', '-50',
+                   '--impact-point', '0.1', '0.02', '--impact-frame', 'head',
+                   '--impact-moment', '4', '--set', 'model.stiffness=[30,5,0]',
+                   '--set', 'model.head_mass=4.5', '--set', 'solver.max_steps=1e6',
+                   '-o', str(out)])
+    assert rc == 0
+    data = np.loadtxt(out, delimiter=',', skiprows=1)
+    run = params.from_flat({'model.stiffness': [30, 5, 0], 'model.head_mass': 4.5,
+                            'solver.max_steps': 1_000_000})
+    impact = loads.Impact(force=(300.0, -50.0), moment=4.0, point=(0.1, 0.02), frame='head')
+    ref = solvers.solve(run, [impact], 0.2, 1000)
+    np.testing.assert_allclose(data[:, 1:7], ref.x, rtol=1e-10, atol=1e-12)
+    # Each option matters: the default point and frame give another run.
+    other = solvers.solve(run, [loads.Impact(force=(300.0, -50.0), moment=4.0)], 0.2, 1000)
+    assert np.abs(other.x - ref.x).max() > 1e-3
+    # --method and --tol apply after --set.
+    assert 'rk4:' in headneck('simulate', '--t-end', '0.05', '--set', 'solver.method=scipy',
+                              '--method', 'rk4', '-o', str(out)).stdout
+
+
+def test_simulate_metrics_json(tmp_path):
+    path = tmp_path / 'metrics.json'
+    rc = cli.main(['simulate', '--t-end', '0.3', '--impact-duration', '0.003',
+                   '--impact-force', '600', '0', '--set', 'model.damping=[1,0.5,0]',
+                   '--metrics-json', str(path)])
+    assert rc == 0 and not list(tmp_path.glob('*.csv'))
+    doc = json.loads(path.read_text())
+    assert list(doc) == [*run_metrics.METRIC_KEYS, 'units', 'solution']
+    assert doc['units'] == run_metrics.UNITS
+    run = params.from_flat({'model.damping': [1, 0.5, 0]})
+    impact = loads.Impact(force=(600.0, 0.0), duration=0.003)
+    dense = run_metrics.dense_metrics(run, [impact], 0.3)
+    assert {k: doc[k] for k in run_metrics.METRIC_KEYS} == dense.values
+    assert doc['solution'] == {'outcome': 'success', 't_start_s': 0.0, 't_end_s': 0.3,
+                               't_stop_s': 0.3, 'points': dense.points,
+                               'rounds': dense.rounds}
+    # Neither the CSV rate nor -o changes the metrics.
+    csv = tmp_path / 'run.csv'
+    assert cli.main(['simulate', '--t-end', '0.3', '--impact-duration', '0.003',
+                     '--impact-force', '600', '0', '--set', 'model.damping=[1,0.5,0]',
+                     '--rate', '200', '-o', str(csv), '--metrics-json', str(path)]) == 0
+    assert json.loads(path.read_text()) == doc
+    assert np.loadtxt(csv, delimiter=',', skiprows=1).shape[0] == 61
 
 
 def test_simulate_methods_agree(tmp_path):
@@ -110,6 +158,15 @@ def test_help(verb):
     (['simulate', '--params', 'typo.yaml', '-o', 'a.csv'], 'model.head_mas'),
     (['simulate', '--tol', '0', '-o', 'a.csv'], 'solver.tolerance'),
     (['simulate', '-o', 'no/such/dir/a.csv'], 'cannot write'),
+    (['simulate', '--set', 'model.head_mas=4', '-o', 'a.csv'], "unknown key 'model.head_mas'"),
+    (['simulate', '--set', 'model.head_mass=-1', '-o', 'a.csv'], 'model.head_mass=-1'),
+    (['simulate', '--set', 'model.stiffness=[1,2]', '-o', 'a.csv'], 'list of 3 finite numbers'),
+    (['simulate', '--set', 'model.variant=foo', '-o', 'a.csv'], 'expected full or published'),
+    (['simulate', '--set', 'model.head_mass', '-o', 'a.csv'], 'expected KEY=VALUE'),
+    (['simulate', '--impact-point', '0.1', 'nan', '-o', 'a.csv'], 'impact.point'),
+    (['simulate', '--impact-frame', 'torso', '-o', 'a.csv'], 'invalid choice'),
+    (['simulate'], 'nothing to write'),
+    (['simulate', '--metrics-json', 'no/such/dir/m.json'], 'cannot write'),
     (['nonsense'], 'invalid choice'),
 ])
 def test_bad_input_is_one_line(tmp_path, args, message):
