@@ -192,7 +192,7 @@ def reduce(t, sig, m, consts, work, out):
     a = sig[5]
     sweep_metrics.cumulative_integral(t, a, m, work)
     out[0] = sweep_metrics.hic(t, a, work, m, consts[C_HIC15])
-    out[1] = sweep_metrics.hic(t, a, work, m, consts[C_HIC36])
+    out[1] = sweep_metrics.hic(t, a, work, m, consts[C_HIC36], out[0])
     omega = sweep_metrics.signed_peak(t, sig[3], m)
     out[2] = abs(omega) / consts[C_BRIC]
     out[3] = sweep_metrics.damage(t, sig[4], m, consts[C_DAMAGE_K], consts[C_DAMAGE_A1],

@@ -216,32 +216,38 @@ def _segment_of(t, n, time, start):
 
 
 @njit(cache=True, nogil=True)
-def hic(t, a, big_f, n, window):
+def hic(t, a, big_f, n, window, floor=0.0):
     """
     HIC of |a| (g) on t[:n] with window <= ``window``: pairs of samples, then refinement.
 
     ``big_f`` is :func:`cumulative_integral` of a. The pairs are visited by start sample in
-    the order of their bound W max(a over the window)^2.5 and stop when it falls below the
-    best; windows of exactly W (t2 = t1 + W) are included. The best pair is refined with its
-    ends free in the neighbouring segments (:func:`_refine_pair`).
+    the order of their bound W max(a over the window)^2.5 (a sliding maximum) and stop when it
+    falls below the best; windows of exactly W (t2 = t1 + W) are included. The best pair is
+    refined with its ends free in the neighbouring segments (:func:`_refine_pair`). ``floor``
+    is a value known to be reached (HIC15 for HIC36: its windows are among HIC36's).
     """
     if n < 2:
-        return 0.0
+        return floor
     limit = window * (1.0 + _WINDOW_SLACK)
     bound = np.empty(n)
-    j = 0
+    # Sliding maximum of a over samples i .. J(i), J(i) the first sample past t_i + W (a bound
+    # of a over the window: the interpolation is linear), by a monotone deque.
+    dq = np.empty(n, dtype=np.int64)
+    head = tail = 0
+    j = -1
     for i in range(n):
-        # max of the samples from i through the first sample past t_i + W (a bound of a over
-        # the window, the interpolation being linear).
-        j = max(j, i)
-        while j < n - 1 and t[j] - t[i] <= limit:
+        while j < n - 1 and (j < i or t[j] - t[i] <= limit):
             j += 1
-        m = 0.0
-        for k in range(i, j + 1):
-            m = max(m, a[k])
+            while tail > head and a[dq[tail - 1]] <= a[j]:
+                tail -= 1
+            dq[tail] = j
+            tail += 1
+        while dq[head] < i:
+            head += 1
+        m = a[dq[head]]
         bound[i] = min(limit, t[n - 1] - t[i]) * m * m * math.sqrt(m)
     order = np.argsort(-bound)
-    best, bi, bj = 0.0, -1, -1
+    best, bi, bj = floor, -1, -1
     for r in range(n):
         i = order[r]
         if bound[i] < best * (1.0 - 1e-9) or bound[i] == 0.0:
@@ -261,7 +267,7 @@ def hic(t, a, big_f, n, window):
                 if v > best:
                     best, bi, bj = v, i, s
     if bi < 0:
-        return 0.0
+        return best
     for p in range(max(bi - 2, 0), min(bi + 2, n - 1)):
         for q in range(max(bj - 2, p), min(bj + 2, n - 1)):
             best = _refine_pair(t, a, big_f, n, limit, p, q, best)
@@ -354,10 +360,28 @@ def a3ms(t, a, n, duration):
     if _measure_above(t, a, n, hi) >= target:
         return hi
     top = hi
+    # The segments that reach lo; those below a raised lo are dropped.
+    active = np.arange(n - 1)
+    n_active = n - 1
     for _ in range(60):
         mid = 0.5 * (lo + hi)
-        if _measure_above(t, a, n, mid) >= target:
+        total = 0.0
+        for r in range(n_active):
+            i = active[r]
+            s_lo, s_hi = min(a[i], a[i + 1]), max(a[i], a[i + 1])
+            if mid <= s_lo:
+                total += t[i + 1] - t[i]
+            elif mid < s_hi:
+                total += (t[i + 1] - t[i]) * (s_hi - mid) / (s_hi - s_lo)
+        if total >= target:
             lo = mid
+            keep = 0
+            for r in range(n_active):
+                i = active[r]
+                if max(a[i], a[i + 1]) > lo:
+                    active[keep] = i
+                    keep += 1
+            n_active = keep
         else:
             hi = mid
         if hi - lo <= 1e-13 * hi:
