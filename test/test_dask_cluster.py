@@ -56,8 +56,8 @@ def _stop(proc):
 def cluster(tmp_path):
     port = _free_port()
     address = f'tcp://127.0.0.1:{port}'
-    common = dict(cwd=tmp_path, stdout=subprocess.DEVNULL, stderr=subprocess.STDOUT,
-                  start_new_session=True)
+    common = {'cwd': tmp_path, 'stdout': subprocess.DEVNULL, 'stderr': subprocess.STDOUT,
+              'start_new_session': True}
     procs = [subprocess.Popen([DASK, 'scheduler', '--host', '127.0.0.1', '--port', str(port),
                                '--no-dashboard', '--no-show'], **common)]
     try:
