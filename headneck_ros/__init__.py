@@ -16,13 +16,15 @@
 Head-neck impact dynamics: model, DTM solver, ROS 2 nodes and bag analysis.
 
 The Python API (README "Python API") is imported on first use, so that ``import headneck_ros``
-loads nothing heavy: ``headneck_ros.simulate`` (:func:`headneck_ros.api.simulate`).
+loads nothing heavy: ``headneck_ros.simulate`` (:func:`headneck_ros.api.simulate`) and
+``headneck_ros.sweep`` (:func:`headneck_ros.sweep_engine.sweep`).
 """
 
 import importlib
 
 _LAZY = {
     'simulate': 'headneck_ros.api',
+    'sweep': 'headneck_ros.sweep_engine',
 }
 """Public name -> the module that defines it, imported at the first access (PEP 562)."""
 

@@ -258,3 +258,15 @@ def test_command_writes_parquet(tmp_path, capsys):
     again = sweep_engine.sweep(str(dist), 40, seed=1, sampling='lhs', t_end=0.2)
     pd.testing.assert_frame_equal(table, again, check_like=False)
     assert math.isnan(table.loc[table['outcome'] == 'invalid', 'hic15'].iloc[0])
+
+
+def test_package_exports_sweep_lazily():
+    import subprocess
+    import sys
+    code = ('import sys, headneck_ros; assert "headneck_ros.sweep_engine" not in sys.modules; '
+            'frame = headneck_ros.sweep({"parameters": {"impact.force_x": '
+            '{"uniform": [200.0, 400.0]}}}, 4, seed=1); '
+            'assert list(frame["outcome"]) == ["success"] * 4; assert "rclpy" not in sys.modules')
+    done = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True,
+                          timeout=300)
+    assert done.returncode == 0, done.stderr
