@@ -21,8 +21,8 @@ with and without the stops.
 """
 
 from headneck_ros import loads, model, params, solvers
-from headneck_ros.transforms import P_STIFFNESS
 import numpy as np
+from scipy import optimize
 
 
 def main():
@@ -38,8 +38,13 @@ def main():
               f'deg; stop at the flexion limit, +5 deg, +10 deg: '
               + ', '.join(f'{v:.1f}' for v in torque) + ' N m')
     rest = model.joint_torques(np.zeros(3), np.zeros(3), p)[:2]
-    print(f'stop torque at upright: neck {rest[0]:.2g}, head {rest[1]:.2g} N m; head rest '
-          f'offset about {abs(rest[1]) / p[P_STIFFNESS + 1]:.1g} rad')
+    # The static equilibrium near upright: joint torques balance gravity, G(q) = tau_joint(q).
+    def residual(q2):
+        q = np.array([*q2, 0.0])
+        return (model.joint_torques(q, np.zeros(3), p) - model.gravity_terms(q, p))[:2]
+    rest_q = optimize.fsolve(residual, np.zeros(2), xtol=1e-14)
+    print(f'stop torque at upright: neck {rest[0]:.2g}, head {rest[1]:.2g} N m; the rest '
+          f'position it gives: xi {rest_q[0]:.2g}, psi {rest_q[1]:.2g} rad')
     run_free = params.from_flat({'model.rom_moment': [0.0, 0.0]})
     for force in (400.0, 1600.0, 3000.0):
         peaks = []

@@ -35,14 +35,19 @@ pytestmark = pytest.mark.ros
 RUNS = 3
 
 
-@pytest.fixture(scope='module')
-def reference():
-    """Return the core solver's answer for the default impact, started at t = 0."""
-    return solvers.solve(params.RunParams(), [loads.Impact(start=0.0)], 1.0, 1000)
+def reference(live):
+    """
+    Return the core solver's answer for the default impact from the state at its start.
+
+    ``live`` holds the followed joint states (t, q, u) from the impact's first sample: the head
+    is not exactly at rest before it (the range-of-motion stops leave 4e-4 N m at upright).
+    """
+    initial = params.InitialState(tuple(live[0, 1:4]), tuple(live[0, 4:7]))
+    return solvers.solve(params.RunParams(initial=initial), [loads.Impact(start=0.0)], 1.0, 1000)
 
 
 @pytest.mark.parametrize('run', range(RUNS))
-def test_demo_records_the_whole_impact(tmp_path, reference, run):
+def test_demo_records_the_whole_impact(tmp_path, run):
     result = subprocess.run([sys.executable, '-m', 'headneck_ros.cli', 'demo', '--output',
                              str(tmp_path)], capture_output=True, text=True, timeout=180)
     assert result.returncode == 0, result.stdout + result.stderr
@@ -50,18 +55,18 @@ def test_demo_records_the_whole_impact(tmp_path, reference, run):
     out = result.stdout
     assert 'processes ended: recorder 0, load_input 0, simulator 0' in out
     assert 'check: the bag covers the impact window' in out
-    # The peaks the demo follows equal the core solver's for the same impact.
-    angle = np.abs(reference.x[:, 0] + reference.x[:, 1]).max()
-    assert f'peak head angle (xi + psi): {angle:.4f} rad' in out
-    omega = np.abs(reference.kinematics['head_omega']).max()
-    assert f'peak head angular velocity: {omega:.3f} rad/s' in out
-
     folder, = tmp_path.iterdir()
     bag = read_bag(folder / 'bag')
-    # The recorded numbers equal the live ones: every followed joint state is in the bag.
     with open(folder / 'joint_states.csv') as stream:
         live = np.array([[float(v) for v in row] for row in list(csv.reader(stream))[1:]])
     assert live.shape == (1001, 7)
+    # The peaks the demo follows equal the core solver's for the same impact.
+    expect = reference(live)
+    angle = np.abs(expect.x[:, 0] + expect.x[:, 1]).max()
+    assert f'peak head angle (xi + psi): {angle:.4f} rad' in out
+    omega = np.abs(expect.kinematics['head_omega']).max()
+    assert f'peak head angular velocity: {omega:.3f} rad/s' in out
+    # The recorded numbers equal the live ones: every followed joint state is in the bag.
     index = {round(t * 1e6): i for i, t in enumerate(bag.joint_states.t)}
     rows = [index[round(t * 1e6)] for t in live[:, 0]]
     np.testing.assert_array_equal(bag.joint_states.position[rows], live[:, 1:4])

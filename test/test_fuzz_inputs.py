@@ -46,7 +46,7 @@ from headneck_ros.loads import shape_name, SHAPES
 from headneck_ros.nodes import qos
 from headneck_ros.nodes.simulator import NODE_PARAMETERS, Simulator
 from headneck_ros.nodes.templates import joint_state_template
-from headneck_ros.params import RunParams, SPEC
+from headneck_ros.params import InitialState, RunParams, SPEC
 from headneck_ros.solvers import JOINT_NAMES, solve
 from hypothesis import given, HealthCheck, Phase, settings, strategies as st
 import numpy as np
@@ -603,5 +603,8 @@ def test_invalid_inputs_change_nothing_and_are_all_counted(graph):
     assert stamps[-1] > end * NS
     assert np.all(np.diff(stamps) == MS)
     assert np.isfinite(x).all() and np.isfinite(effort).all()
-    reference = solve(RunParams(), times=stamps * 1e-9)
+    # The free response from the first of them (near upright, which the range-of-motion stops'
+    # 4e-4 N m there move by 2e-4 rad).
+    initial = InitialState(tuple(x[0, :3]), tuple(x[0, 3:]))
+    reference = solve(RunParams(initial=initial), times=stamps * 1e-9)
     assert np.max(np.abs(x - reference.x)) <= 1e-9

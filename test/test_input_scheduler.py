@@ -19,7 +19,7 @@ import math
 from headneck_ros.input_scheduler import InputScheduler
 from headneck_ros.input_streams import Rejected
 from headneck_ros.loads import SampledEffort, SampledWrench
-from headneck_ros.params import RunParams
+from headneck_ros.params import ModelParams, RunParams
 from headneck_ros.simulation import Simulation
 from headneck_ros.solvers import solve
 import numpy as np
@@ -107,7 +107,10 @@ def test_a_stamp_in_the_past_within_tolerance_starts_a_stream(stamp, accepted):
 
 def test_a_stamp_within_tolerance_acts_only_after_the_current_time():
     """The part of the segment before the current time is behind the integrator."""
-    sim = Simulation(RunParams())
+    # Linear joints: at rest is then an exact equilibrium (the range-of-motion stops leave
+    # 4e-4 N m at upright), so the solve from 0.01 s below starts where the simulation is.
+    run = RunParams(model=ModelParams(rom_moment=(0.0, 0.0)))
+    sim = Simulation(run)
     sim.advance(0.01)
     inputs = InputScheduler(sim, FakeClock(), 4.0, 1e-4)
     inputs.add('w', 0.01 - 1e-4, FX, wrench)
@@ -117,9 +120,9 @@ def test_a_stamp_within_tolerance_acts_only_after_the_current_time():
     x = sim.advance(0.04, t).x
     load = SampledWrench((0.01 - 1e-4, 0.02), (FX, ZERO))
     # The core solver from 0.01 s (at rest until then) sees only the part after it too.
-    after = solve(RunParams(), [load], times=np.concatenate([[0.01], t])).x[1:]
+    after = solve(run, [load], times=np.concatenate([[0.01], t])).x[1:]
     assert np.max(np.abs(x - after)) <= 1e-9
-    whole = solve(RunParams(), [load], times=np.concatenate([[0.0], t])).x[1:]
+    whole = solve(run, [load], times=np.concatenate([[0.0], t])).x[1:]
     assert np.max(np.abs(x - whole)) > 1e-3 * np.max(np.abs(whole))
 
 

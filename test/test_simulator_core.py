@@ -92,7 +92,7 @@ def test_real_time_instants_are_due_by_the_wall_clock_and_exact():
     assert np.array_equal(stamps, np.arange(1, stamps.size + 1) * MS) and stamps.size >= 99
     assert c.published == stamps.size
     # At rest: the unloaded solution (the range-of-motion stops' torque at upright, 4e-4 N m,
-    # moves it by 1e-4 rad at most).
+    # moves it toward a rest 2e-4 rad away, slowly).
     assert np.max(np.abs(rows[:, :6] - reference([], stamps))) <= 1e-12
     assert np.max(np.abs(rows[:, :3])) < 1e-4
     level, message, values, stamp = c.status()
