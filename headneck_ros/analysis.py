@@ -40,6 +40,9 @@ The quantities and their sources (conventions of the package, README "Topics"):
   force.x, force.z in N, torque.y in N m) and the ``load_input/impact`` commands
   (headneck_ros.input_load_analysis).
 - message counts of every topic: :attr:`headneck_ros.bag.Bag.counts`.
+- the injury metrics of headneck_ros.run_metrics, replayed (the run solved again from the
+  bag, dense output) and sampled (from the recorded series, optionally CFC-filtered):
+  headneck_ros.recorded_metrics.
 """
 
 from dataclasses import dataclass, field
@@ -51,6 +54,7 @@ from headneck_ros.input_load_analysis import (  # noqa: F401
     force_history, impact_window, input_summary, input_wrench, InputWrench, pulses)
 from headneck_ros.params import from_flat_known, JOINT_NAMES
 from headneck_ros.plots import plot_histories
+from headneck_ros.recorded_metrics import recorded_metrics
 import numpy as np
 
 FROM_TOPIC = 'topic'
@@ -182,7 +186,7 @@ def _hic(t, a_g, window):
     return metrics.hic(t, a_g, window)
 
 
-def analyze(bag, wrench=None):
+def analyze(bag, wrench=None, cfc=None):
     """
     Compute the per-run results of ``headneck analyze``.
 
@@ -192,20 +196,25 @@ def analyze(bag, wrench=None):
         What :func:`headneck_ros.bag.read_bag` returned.
     wrench : InputWrench, optional
         The applied load (:func:`input_wrench`); read from the bag if not given.
+    cfc : int, optional
+        Channel frequency class of the sampled metrics
+        (:func:`headneck_ros.recorded_metrics.recorded_metrics`); a record it cannot filter
+        raises HeadneckError.
 
     Returns
     -------
     dict
         JSON-ready results: peaks, HIC15/HIC36 (value and window), BrIC, the sources of the
         head kinematics, message counts of every topic, the applied load (``input_*`` keys,
-        ``input_pulses``, ``impact_commands``), parameters and warnings; the keys are listed
-        in the README (``headneck analyze``).
+        ``input_pulses``, ``impact_commands``), the injury metrics replayed and sampled
+        (``metrics``), parameters and warnings; the keys are listed in the README
+        (``headneck analyze``).
 
     """
     if wrench is None:
         wrench = input_wrench(bag)
     with np.errstate(all='ignore'):  # damaged samples may be inf/NaN: reported as null
-        return _clean(_analyze(bag, wrench))
+        return _clean(_analyze(bag, wrench, cfc))
 
 
 def _clean(value):
@@ -221,7 +230,7 @@ def _clean(value):
     return value
 
 
-def _analyze(bag, wrench):
+def _analyze(bag, wrench, cfc=None):
     out = series(bag)
     q = out.quantities
     t = q['xi'][0]
@@ -256,6 +265,7 @@ def _analyze(bag, wrench):
         **{key: _finite(metrics.peak_abs(q[name][1])) if name in q else None
            for name, key in NECK_PEAKS},
         **input_summary(wrench, _finite(t[0]) if t.size else None),
+        'metrics': recorded_metrics(bag, wrench, q, cfc),
         'sources': dict(out.sources),
         'params': bag.params,
         'warnings': list(bag.warnings) + list(wrench.warnings),

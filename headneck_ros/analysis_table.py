@@ -28,9 +28,6 @@ TABLE_ROWS = (
     ('peak_head_angular_acceleration_rad_s2', 'peak head ang. accel. (rad/s^2)', '{:.5g}'),
     ('peak_head_linear_acceleration_m_s2', 'peak head COM accel. (m/s^2)', '{:.5g}'),
     ('peak_head_linear_acceleration_g', 'peak head COM accel. (g)', '{:.5g}'),
-    ('hic15', 'HIC15', '{:.5g}'),
-    ('hic36', 'HIC36', '{:.5g}'),
-    ('bric', 'BrIC', '{:.5g}'),
     ('peak_abs_neck_torque_nm', 'peak |neck torque| (N m)', '{:.5g}'),
     ('peak_abs_head_torque_nm', 'peak |head torque| (N m)', '{:.5g}'),
     ('peak_abs_neck_shear_n', 'peak |neck shear| (N)', '{:.5g}'),
@@ -43,6 +40,55 @@ TABLE_ROWS = (
     ('input_start_s', 'input start from bag start (s)', '{:.6f}'),
     ('input_duration_s', 'input duration (s)', '{:.6g}'),
 )
+"""Rows of the recorded samples as they are (the injury metrics follow, METRIC_LABELS)."""
+
+METRIC_LABELS = {
+    'hic15': 'HIC15', 'hic36': 'HIC36', 'bric': 'BrIC', 'damage': 'DAMAGE', 'nij': 'Nij',
+    'a3ms': 'a3ms (g)', 'peak_head_alpha': 'head ang. accel. peak (rad/s^2)',
+    'peak_head_omega': 'head ang. velocity peak (rad/s)',
+    'peak_head_accel_g': 'head COM accel. peak (g)',
+    'peak_neck_moment': 'neck moment peak (N m)', 'peak_neck_axial': 'neck axial peak (N)',
+    'peak_neck_shear': 'neck shear peak (N)', 'peak_xi': 'xi peak (rad)',
+    'peak_psi': 'psi peak (rad)', 'peak_chi': 'chi peak (m)',
+}
+"""Table label of each key of headneck_ros.run_metrics.METRIC_KEYS (peaks are signed)."""
+
+
+def _metric_rows(results):
+    """Return the rows of the injury metrics: which method, then replayed, then sampled."""
+    def value(result, method, key):
+        table = (result.get('metrics') or {}).get(method) or {}
+        v = table.get(key)
+        return '-' if v is None else f'{v:.5g}'
+
+    rows = [['injury metrics from'] + [(r.get('metrics') or {}).get('method', '-')
+                                       for r in results]]
+    for method in ('replayed', 'sampled'):
+        rows += [[f'{label}, {method}'] + [value(r, method, key) for r in results]
+                 for key, label in METRIC_LABELS.items()]
+    return rows
+
+
+def _metric_lines(i, metrics):
+    """Return the lines saying how the metrics of run i + 1 were made."""
+    if not metrics:
+        return []
+    replay = metrics['replay']
+    if replay['made']:
+        head = (f'replayed: the run solved again from its stored parameters and '
+                f'{replay["input_samples"]} simulator/wrench samples ({replay["loads"]} '
+                f'load(s)), dense DTM output at {replay["points"]} instants; it equals the '
+                f'recorded joint states within {replay["max_position_error"]:.2g} rad')
+    else:
+        head = f'sampled; not replayed: {replay["reason"]}'
+    lines = [f'run {i + 1} metrics: {head}']
+    lines += [f'run {i + 1} replay note: {note}' for note in replay['notes']]
+    filtered = (f'CFC {metrics["cfc"]} (SAE J211-1, forward and backward) on '
+                f'{", ".join(metrics["filtered"]) or "no signal"}' if metrics.get('cfc')
+                else 'unfiltered')
+    lines.append(f'run {i + 1} sampled metrics: from the recorded samples, {filtered}; '
+                 'peaks are signed (the value of largest magnitude)')
+    return lines
 
 
 def format_table(results):
@@ -66,6 +112,7 @@ def format_table(results):
 
     heads = [f'run {i + 1}' for i in range(len(results))]
     rows = [[label] + [cell(r, key, fmt) for r in results] for key, label, fmt in TABLE_ROWS]
+    rows += _metric_rows(results)
     widths = [max(len(r[c]) for r in rows + [[''] + heads]) for c in range(len(heads) + 1)]
     lines = []
     for i, result in enumerate(results):
@@ -86,6 +133,7 @@ def format_table(results):
         lines.append(f'run {i + 1} messages: {counts}')
         for k, pulse in enumerate(result.get('input_pulses') or []):
             lines.append(_pulse_line(i, k, pulse))
+        lines += _metric_lines(i, result.get('metrics'))
     return '\n'.join(lines)
 
 

@@ -29,6 +29,7 @@ the ``messages`` table for sqlite3.
 """
 
 import collections
+from dataclasses import replace
 import io
 import json
 import os
@@ -38,7 +39,8 @@ import struct
 import subprocess
 import sys
 
-from headneck_ros import analysis, loads, metrics, model, params, solvers
+from headneck_ros import (analysis, filters, loads, metrics, model, params, recorded_metrics,
+                          run_metrics, solvers)
 from headneck_ros.bag import (accel_stamped, joint_state, read_bag, recover_bag,
                               SegmentedBagWriter, twist_stamped, typestore, write_bag)
 from headneck_ros.commands import analyze
@@ -268,7 +270,8 @@ def _impact_command(impact, frame_id):
     return bytes(store.serialize_cdr(msg, WRENCH))
 
 
-def _record_run(path, storage, impacts, t_end=0.3, segment_size=40_000, close=True):
+def _record_run(path, storage, impacts, t_end=0.3, segment_size=40_000, close=True,
+                stored=None):
     """
     Record a run as the nodes do; return (writer, solution, [(stamps ns, values) sent]).
 
@@ -276,7 +279,8 @@ def _record_run(path, storage, impacts, t_end=0.3, segment_size=40_000, close=Tr
     sampled as load_input samples it, the model is solved under the samples as the simulator
     applies them (loads.SampledWrench), the outputs are encoded in the simulator's CDR templates
     and everything is written in log-time order; load_input's two topics are added when its
-    first message comes, after the first segment has opened.
+    first message comes, after the first segment has opened. ``stored`` replaces the run
+    parameters stored in the bag.
     """
     sent, inputs = [], []
     for impact, start_ns, frame_id in impacts:
@@ -320,7 +324,7 @@ def _record_run(path, storage, impacts, t_end=0.3, segment_size=40_000, close=Tr
                                 segment_size=segment_size)
     tids = {t: writer.add_topic(t, TYPES[t])
             for t in ('/joint_states', '/head_twist', '/head_accel', '/clock')}
-    writer.set_params({'model.head_mass': 4.0})
+    writer.set_params(stored or {'model.head_mass': 4.0})
     for log, topic, data in events:
         if topic not in tids:
             for late in ('/load_input/impact', '/simulator/wrench'):
@@ -574,3 +578,152 @@ def test_neck_load_series_and_peaks(tmp_path):
     _pulse_run(tmp_path / 'old')
     old = analysis.analyze(read_bag(tmp_path / 'old'))
     assert all(old[key] is None for _, key in analysis.NECK_PEAKS)
+
+
+# --------------------------------------------------------------------------------------------
+# Injury metrics: replayed and sampled (headneck_ros.recorded_metrics)
+
+
+def _relative(a, b):
+    return abs(a - b) / abs(b) if b else abs(a)
+
+
+def _table_rows(result):
+    """Return {label: cell} of the one-run table's rows."""
+    rows = {}
+    for line in analysis.format_table([result]).splitlines():
+        label, _, cell = line.rpartition('  ')
+        if label.strip():
+            rows[label.strip()] = cell.strip()
+    return rows
+
+
+def test_metrics_replayed_from_a_recording_equal_the_dense_solution(tmp_path):
+    path = tmp_path / 'run'
+    impact = loads.Impact(start=0.0)
+    _record_run(path, 'mcap', [(impact, IMPACT_START_NS, '')])
+    bag = read_bag(path)
+    result = analysis.analyze(bag)
+    m = result['metrics']
+    assert m['method'] == 'replayed' and m['replay']['made'] and m['replay']['reason'] == ''
+    assert m['replay']['input_samples'] == 1001 and m['replay']['loads'] == 1
+    assert m['replay']['max_position_error'] < 1e-12
+    # The pulse the samples came from, solved directly, on the recorded span.
+    dense = run_metrics.dense_metrics(params.RunParams(),
+                                      [replace(impact, start=IMPACT_START_NS / NS)],
+                                      result['t_end_s'], result['t_start_s'])
+    for key in run_metrics.METRIC_KEYS:
+        if key.startswith('peak_neck') or key == 'nij':
+            assert m['sampled'][key] is None   # this recording has no neck_load topic
+        assert _relative(m['replayed'][key], dense.values[key]) <= 1e-4, key
+    # The sampled metrics: those of the recorded series; at 1 kHz the HIC reads low.
+    q = analysis.series(bag).quantities
+    direct = run_metrics.metrics_of_histories(recorded_metrics.sampled_histories(q))
+    assert m['sampled']['hic15'] == direct['hic15'] and m['sampled']['damage'] == \
+        direct['damage']
+    assert m['sampled']['hic15'] < 0.99 * m['replayed']['hic15']
+    rows = _table_rows(result)
+    assert rows['injury metrics from'] == 'replayed'
+    assert rows['HIC15, replayed'] == f'{m["replayed"]["hic15"]:.5g}'
+    assert rows['HIC15, sampled'] == f'{m["sampled"]["hic15"]:.5g}'
+    assert rows['Nij, sampled'] == '-'
+    text = analysis.format_table([result])
+    assert 'run 1 metrics: replayed: the run solved again' in text
+    assert 'run 1 sampled metrics: from the recorded samples, unfiltered' in text
+
+
+def test_metrics_fall_back_to_sampled_when_the_replay_differs(tmp_path):
+    path = tmp_path / 'run'
+    # The stored head mass is not the one the run was solved with: the check finds it.
+    _record_run(path, 'mcap', [(loads.Impact(start=0.0), IMPACT_START_NS, '')],
+                stored={'model.head_mass': 5.0})
+    result = analysis.analyze(read_bag(path))
+    m = result['metrics']
+    assert m['method'] == 'sampled' and m['replayed'] is None and not m['replay']['made']
+    assert 'does not reproduce the recorded joint states' in m['replay']['reason']
+    assert m['replay']['max_position_error'] > recorded_metrics.REPLAY_TOL
+    assert m['sampled']['hic15'] > 0.0
+    rows = _table_rows(result)
+    assert rows['injury metrics from'] == 'sampled' and rows['HIC15, replayed'] == '-'
+    assert 'run 1 metrics: sampled; not replayed: the replay does not reproduce' in \
+        analysis.format_table([result])
+
+
+def test_metrics_not_replayed_without_parameters_or_with_other_inputs(tmp_path):
+    t = np.arange(0, 50) / RATE
+    write_bag(tmp_path / 'bare', (('/joint_states', joint_state(ti, [0.1 * ti, 0, 0], [0.1, 0, 0],
+                                                                [0, 0, 0])) for ti in t))
+    m = analysis.analyze(read_bag(tmp_path / 'bare'))['metrics']
+    assert m['method'] == 'sampled' and m['replay']['reason'] == \
+        'the bag stores no run parameters'
+    assert m['sampled']['peak_xi'] == pytest.approx(0.1 * t[-1])
+    _record_run(tmp_path / 'run', 'mcap', [(loads.Impact(start=0.0), IMPACT_START_NS, '')])
+    bag = read_bag(tmp_path / 'run')
+    forced = replace(bag, counts={**bag.counts, '/simulator/effort': 3})
+    result = analysis.analyze(forced)
+    assert result['metrics']['method'] == 'sampled'
+    assert 'generalized forcing samples (simulator/effort)' in result['metrics']['replay'][
+        'reason']
+
+
+def test_cfc_filters_the_sampled_metrics(tmp_path):
+    path = tmp_path / 'run'
+    _record_run(path, 'mcap', [(loads.Impact(start=0.0), IMPACT_START_NS, '')])
+    bag = read_bag(path)
+    plain = analysis.analyze(bag)['metrics']
+    m = analysis.analyze(bag, cfc=60)['metrics']
+    assert m['cfc'] == 60 and m['filtered'] == ['head_ax', 'head_az', 'head_alpha']
+    assert m['replayed'] == plain['replayed']       # the dense solution is not filtered
+    q = analysis.series(bag).quantities
+    t, ax = q['head_accel_x']
+    az, alpha = q['head_accel_z'][1], q['head_angular_acceleration'][1]
+    a_g = np.hypot(filters.cfc_filter(t, ax, 60), filters.cfc_filter(t, az, 60)) / metrics.G0
+    assert m['sampled']['hic15'] == metrics.hic(t, a_g, metrics.HIC15_WINDOW).value
+    assert m['sampled']['damage'] == metrics.damage(t, filters.cfc_filter(t, alpha, 60)).value
+    assert m['sampled']['hic15'] < plain['sampled']['hic15']   # CFC 60 cuts a 10 ms pulse
+    assert m['sampled']['peak_xi'] == plain['sampled']['peak_xi']
+    out = io.StringIO()
+    assert analyze.run([str(path)], cfc=60, stdout=out, stderr=io.StringIO()) == 0
+    assert 'CFC 60 (SAE J211-1, forward and backward) on head_ax, head_az, head_alpha' in \
+        out.getvalue()
+    # The recording is at 1 kHz: CFC 1000 needs more than 4155 Hz.
+    err = io.StringIO()
+    assert analyze.run([str(path)], cfc=1000, stdout=io.StringIO(), stderr=err) == 2
+    line, = err.getvalue().splitlines()
+    assert line.startswith('headneck analyze: error: ') and '--cfc 1000' in line
+    assert 'needs a sample rate above 4155 Hz' in line and 'got 1000 Hz' in line
+
+
+@pytest.fixture(scope='module')
+def demo_run(tmp_path_factory):
+    """Run ``headneck demo`` once; return (its stdout, its bag folder)."""
+    out = tmp_path_factory.mktemp('demo')
+    proc = subprocess.run([sys.executable, '-m', 'headneck_ros.cli', 'demo', '--output',
+                           str(out)], capture_output=True, text=True, timeout=180)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    folder, = out.iterdir()
+    return proc.stdout, folder / 'bag'
+
+
+@pytest.mark.ros
+def test_demo_bag_metrics_replayed_within_half_a_percent_of_the_dense_value(demo_run):
+    stdout, path = demo_run
+    bag = read_bag(path)
+    result = analysis.analyze(bag)
+    m = result['metrics']
+    assert m['method'] == 'replayed', m['replay']
+    assert m['replay']['input_samples'] == 1001
+    assert m['replay']['max_position_error'] < 1e-9
+    # The dense value: the demo's impact (loads.Impact at the recorded start), solved directly.
+    impact = loads.Impact(start=result['input_start_stamp_s'])
+    dense = run_metrics.dense_metrics(params.from_flat_known(bag.params), [impact],
+                                      result['t_end_s'], result['t_start_s'])
+    for key in run_metrics.METRIC_KEYS:
+        assert _relative(m['replayed'][key], dense.values[key]) <= 5e-3, key
+        assert _relative(m['replayed'][key], dense.values[key]) <= 1e-4, key   # measured 6e-6
+    # The sampled ones are there, labelled, and read the 10 ms pulse's HIC15 low.
+    assert m['sampled']['hic15'] < 0.99 * dense.values['hic15']
+    lines = [line.split() for line in stdout.splitlines()]
+    assert ['injury', 'metrics', 'from', 'replayed'] in lines
+    assert ['HIC15,', 'sampled', f'{m["sampled"]["hic15"]:.5g}'] in lines
+    assert 'run 1 metrics: replayed' in stdout

@@ -26,6 +26,11 @@ on the impact marking the HIC15 window. ``--csv OUT`` writes the decoded series 
 with several bags, one file per bag, ``OUT`` with ``_<i>`` (1-based run number) before its
 suffix (``runs.csv`` -> ``runs_1.csv``, ``runs_2.csv``).
 
+The injury metrics (headneck_ros.recorded_metrics) come twice: *replayed*, the run solved
+again from the bag's stored parameters and input samples and measured on the dense solution
+(exact), when the replay reproduces the recorded joint states; and *sampled*, from the
+recorded samples, filtered to ``--cfc`` when given. The table says which one applies.
+
 A bag that cannot be read is reported on one line (``headneck analyze: error: ...``) and the
 others are still analysed; the exit code is then 2. A bag read up to a damaged point is analysed
 with what was read, and a warning line says where reading stopped.
@@ -35,7 +40,7 @@ import json
 from pathlib import Path
 import sys
 
-from headneck_ros import analysis
+from headneck_ros import analysis, filters
 from headneck_ros.bag import read_bag
 from headneck_ros.errors import BagError, HeadneckError
 import numpy as np
@@ -59,6 +64,11 @@ def add_arguments(parser):
                         help='write the time histories of the runs, overlaid, to this PNG')
     parser.add_argument('--csv', metavar='OUT',
                         help='write the decoded series to OUT (several bags: OUT_<i>.csv)')
+    parser.add_argument('--cfc', type=int, choices=filters.CFC_CLASSES,
+                        help='filter the recorded head acceleration, head angular '
+                             'acceleration and neck loads to this SAE J211 channel frequency '
+                             'class before the sampled metrics (CFC 1000 needs samples above '
+                             '4155 Hz)')
 
 
 def csv_paths(out, count):
@@ -85,7 +95,7 @@ def csv_paths(out, count):
     return [out.with_name(f'{out.stem}_{i + 1}{suffix}') for i in range(count)]
 
 
-def run(bags, as_json=False, plot=None, csv=None, stdout=None, stderr=None):
+def run(bags, as_json=False, plot=None, csv=None, stdout=None, stderr=None, cfc=None):
     """
     Analyse bags and print the results; the testable body of the command.
 
@@ -101,11 +111,14 @@ def run(bags, as_json=False, plot=None, csv=None, stdout=None, stderr=None):
         CSV path (see :func:`csv_paths`).
     stdout, stderr : file, optional
         Streams (default sys.stdout, sys.stderr).
+    cfc : int, optional
+        Channel frequency class of the sampled metrics (``--cfc``); a bag whose record it
+        cannot filter is an error of that bag.
 
     Returns
     -------
     int
-        0 if every bag was analysed, 2 if any could not be read.
+        0 if every bag was analysed, 2 if any could not be read or analysed.
 
     """
     stdout = stdout or sys.stdout
@@ -120,9 +133,16 @@ def run(bags, as_json=False, plot=None, csv=None, stdout=None, stderr=None):
             continue
         for warning in bag.warnings:
             print(f'headneck analyze: warning: {warning}', file=stderr)
+        wrench = analysis.input_wrench(bag)
+        try:
+            result = analysis.analyze(bag, wrench, cfc=cfc)
+        except HeadneckError as error:
+            errors.append(f'{path}: {error}')
+            print(f'headneck analyze: error: {path}: {error}', file=stderr)
+            continue
         read.append(bag)
-        wrenches.append(analysis.input_wrench(bag))
-        results.append(analysis.analyze(bag, wrenches[-1]))
+        wrenches.append(wrench)
+        results.append(result)
     if as_json:
         json.dump({'runs': results, 'errors': errors}, stdout, indent=2, allow_nan=False,
                   default=_json_default)
@@ -158,7 +178,7 @@ def main(args):
     Parameters
     ----------
     args : argparse.Namespace
-        ``bags``, ``json``, ``plot``, ``csv``.
+        ``bags``, ``json``, ``plot``, ``csv``, ``cfc``.
 
     Returns
     -------
@@ -166,4 +186,4 @@ def main(args):
         The exit code.
 
     """
-    return run(args.bags, as_json=args.json, plot=args.plot, csv=args.csv)
+    return run(args.bags, as_json=args.json, plot=args.plot, csv=args.csv, cfc=args.cfc)
