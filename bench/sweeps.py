@@ -28,7 +28,8 @@ the COM height); every trajectory runs 0.3 s with its impact.
   1 kHz grid, the pulse switched on and off by two terminal time events, at the same
   tolerance, on its default thread pool (one thread per core): integration only, no metrics.
 
-Each figure is the median of ``--repeats`` timed runs (after a warm-up of each), with the
+The kernel's CPU time per trajectory (one thread) is printed too: on a shared machine it says
+what idle cores would give. Each figure is the median of ``--repeats`` timed runs (after a warm-up of each), with the
 spread (min-max); both run in the same process one after the other, alternating. The agreement
 of heyoka's states with the DTM's (solvers.solve at the same tolerance) is printed for a few
 rows, and the metric error of the sweep tolerance: the largest relative difference of every
@@ -236,6 +237,11 @@ def main(argv=None):
             start = time.perf_counter()
             timers[key]()
             times[key].append(time.perf_counter() - start)
+    # CPU time of the kernel in this thread (what a quiet core would give, whatever the load).
+    part = batch.rows(0, min(n, 2000))
+    start = time.thread_time()
+    sweep_engine.run_chunk(part, T_END)
+    per_traj = (time.thread_time() - start) / len(part)
     outcomes = frame['outcome'].value_counts().to_dict()
     print(f'{n} trajectories, {T_END:g} s each with an impact, {cores} cores, tol {args.tol:g}; '
           f'outcomes {outcomes}; median [min-max] of {args.repeats} runs:')
@@ -246,6 +252,9 @@ def main(argv=None):
         print(f'  {key:7s} {np.median(values):.3f} s [{values.min():.3f}-{values.max():.3f}] '
               f'-> {rate[key]:.0f} traj/s [{n / values.max():.0f}-{n / values.min():.0f}]'
               + ('  (with the 15 metrics)' if key == 'ours' else '  (states only)'))
+    print(f'  kernel CPU time {per_traj * 1e6:.0f} us per trajectory (one thread, '
+          f'{len(part)} rows, metrics included): {cores / per_traj:.0f} traj/s on {cores} idle '
+          'cores')
     if args.check:
         worst = metric_errors(frame, spec, min(args.check, n))
         key = max(worst, key=worst.get)
