@@ -30,11 +30,12 @@ the COM height); every trajectory runs 0.3 s with its impact.
 
 The kernel's CPU time per trajectory (one thread) is printed too: on a shared machine it says
 what idle cores would give. Each figure is the median of ``--repeats`` timed runs (after a
-warm-up of each), with the spread (min-max); both run in the same process one after the
-other, alternating. The agreement of heyoka's states with the DTM's (solvers.solve at the same tolerance) is printed for a few
-rows, and the metric error of the sweep tolerance: the largest relative difference of every
-metric from run_metrics.dense_metrics at tol 1e-12 over ``--check`` rows. Last line:
-``traj_per_s=<ours> ratio_to_heyoka_ensemble=<ours / heyoka, trajectories per second>``.
+warm-up of each), with the spread (min-max); both run in the same process one after the other,
+alternating. The agreement of heyoka's states with the DTM's (solvers.solve at the same
+tolerance) is printed for a few rows, and the metric error of the sweep tolerance: the largest
+relative difference of every metric from run_metrics.dense_metrics at tol 1e-12 over
+``--check`` rows. Last line: ``traj_per_s=<ours> ratio_to_heyoka_ensemble=<ours / heyoka,
+trajectories per second>``.
 Targets: >= 20 000 trajectories/s on the 2-core machine, ratio >= 1.
 """
 
