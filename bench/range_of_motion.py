@@ -38,6 +38,7 @@ def main():
               f'deg; stop at the flexion limit, +5 deg, +10 deg: '
               + ', '.join(f'{v:.1f}' for v in torque) + ' N m')
     rest = model.joint_torques(np.zeros(3), np.zeros(3), p)[:2]
+
     # The static equilibrium near upright: joint torques balance gravity, G(q) = tau_joint(q).
     def residual(q2):
         q = np.array([*q2, 0.0])

@@ -17,7 +17,8 @@ Parameters of the model, the initial state and the solver.
 
 Names are the ROS parameter names of the simulator node (``model.head_mass``, ...); a parameter
 file in the ROS 2 layout (``simulator: ros__parameters: model: ...``) maps onto these dataclasses
-with :func:`load_file`, a flat ``{'model.head_mass': 4.0}`` dict with :func:`from_flat`.
+with :func:`headneck_ros.param_files.load_file`, a flat ``{'model.head_mass': 4.0}`` dict with
+:func:`from_flat`.
 
 Units: kg, m, kg m^2, rad, s. Defaults of the geometry and masses are Table 1 of the paper
 (Adeleye et al. 2020); the joint stiffness and damping defaults are discussed in the README.
@@ -26,8 +27,7 @@ Units: kg, m, kg m^2, rad, s. Defaults of the geometry and masses are Table 1 of
 from dataclasses import asdict, dataclass, field, fields, replace
 import math
 
-from headneck_ros.errors import HeadneckError, ParameterError
-import yaml
+from headneck_ros.errors import ParameterError
 
 JOINT_NAMES = ('neck_flexion', 'head_flexion', 'torso_translation')
 """The joints of q = (xi, psi, chi), in this order: the order of every per-joint parameter (and
@@ -309,116 +309,3 @@ def from_flat_known(flat):
         return from_flat(usable)
     except ParameterError:  # valid one by one, not together
         return RunParams()
-
-
-def flatten(tree, prefix=''):
-    """
-    Turn a nested parameter dict into a flat one with dotted names.
-
-    Parameters
-    ----------
-    tree : dict
-        Nested dict such as ``{'model': {'head_mass': 4.0}}``.
-    prefix : str
-        Name prefix of the level.
-
-    Returns
-    -------
-    dict
-        ``{'model.head_mass': 4.0}``.
-
-    """
-    flat = {}
-    for key, value in tree.items():
-        name = f'{prefix}{key}'
-        if isinstance(value, dict):
-            flat.update(flatten(value, name + '.'))
-        else:
-            flat[name] = value
-    return flat
-
-
-def nest(flat, node='simulator'):
-    """
-    Turn a flat parameter dict into the ROS 2 parameter-file layout (the inverse of flatten).
-
-    Parameters
-    ----------
-    flat : dict
-        ``{'model.head_mass': 4.0, ...}``.
-    node : str
-        Node name of the top level.
-
-    Returns
-    -------
-    dict
-        ``{node: {'ros__parameters': {'model': {'head_mass': 4.0}}}}``, in the order of
-        ``flat``.
-
-    """
-    tree = {}
-    for name, value in flat.items():
-        *parents, leaf = name.split('.')
-        level = tree
-        for part in parents:
-            level = level.setdefault(part, {})
-        level[leaf] = value
-    return {node: {'ros__parameters': tree}}
-
-
-def read_file(path, node='simulator'):
-    """
-    Read the parameters of one node of a ROS 2 parameter file as a flat dict.
-
-    Parameters
-    ----------
-    path : str or pathlib.Path
-        A file in the layout ``node: ros__parameters: ...``.
-    node : str or None
-        The node; None takes the file's first node.
-
-    Returns
-    -------
-    dict
-        Flat dotted names to values (:func:`flatten`), unvalidated.
-
-    Raises
-    ------
-    HeadneckError
-        The file is unreadable, not YAML or has no such section (one line, naming the file).
-
-    """
-    try:
-        with open(path, encoding='utf-8') as stream:
-            tree = yaml.safe_load(stream)
-    except (OSError, UnicodeDecodeError) as error:
-        reason = getattr(error, 'strerror', None) or str(error)
-        raise HeadneckError(f'cannot read parameter file {path}: {reason}') from None
-    except yaml.YAMLError as error:
-        raise HeadneckError(f'parameter file {path} is not valid YAML: '
-                            f'{str(error).splitlines()[0]}') from None
-    try:
-        if node is None:
-            node = next(iter(tree))
-        return flatten(tree[node]['ros__parameters'])
-    except (KeyError, TypeError, StopIteration, AttributeError):
-        raise HeadneckError(f'parameter file {path} has no "{node or "<node>"}: '
-                            'ros__parameters:" section') from None
-
-
-def load_file(path, node='simulator', base=None):
-    """
-    Read a ROS 2 parameter file (``node: ros__parameters: ...``) into RunParams.
-
-    Only the ``model``, ``initial`` and ``solver`` groups are read here; the node's other
-    parameters (publish_rate, ...) are returned in the second element as a flat dict.
-    """
-    flat = read_file(path, node)
-    run = {k: v for k, v in flat.items() if k.partition('.')[0] in GROUPS}
-    rest = {k: v for k, v in flat.items() if k not in run}
-    return from_flat(run, base), rest
-
-
-def to_yaml(run, node='simulator', extra=None):
-    """Return the ROS 2 parameter-file text of ``run`` (the layout of config/headneck.yaml)."""
-    return yaml.safe_dump(nest({**run.to_flat(), **(extra or {})}, node), sort_keys=False)

@@ -40,7 +40,8 @@ import os
 import sys
 import types
 
-from headneck_ros import dtm, loads, model, params, run_keys, sweep_kernel, sweep_metrics
+from headneck_ros import dtm, loads, model, param_files, params, run_keys, sweep_kernel
+from headneck_ros import sweep_metrics
 from headneck_ros import sweep_spec
 from headneck_ros.errors import HeadneckError
 from headneck_ros.run_metrics import METRIC_KEYS
@@ -449,7 +450,7 @@ def load_params(params_file):
     """Return the RunParams of a ROS 2 parameter file (None: the defaults)."""
     if params_file is None:
         return params.RunParams()
-    return params.load_file(params_file)[0]
+    return param_files.load_file(params_file)[0]
 
 
 def sweep(dist, samples, seed=0, sampling='random', params_file=None, t_end=T_END,

@@ -131,7 +131,7 @@ def _package_imports(path):
 
 
 def test_imports_run_one_way():
-    """The core and bag/ import no ROS, node or command; bag/ only params and errors."""
+    """The core and bag/ import no ROS, node or command; bag/ only params, files, errors."""
     package = pathlib.Path(REPO) / 'headneck_ros'
     outside = ('headneck_ros.nodes', 'headneck_ros.commands', 'headneck_ros.cli') + ROS
     for path in package.rglob('*.py'):
@@ -146,4 +146,5 @@ def test_imports_run_one_way():
             modules = {'.'.join(name.split('.')[:2]) for name in imports
                        if name.startswith('headneck_ros.')}
             assert modules - {'headneck_ros.bag'} <= {'headneck_ros.params',
+                                                      'headneck_ros.param_files',
                                                       'headneck_ros.errors'}, (path, modules)

@@ -17,7 +17,7 @@
 import csv
 import math
 
-from headneck_ros import cli, loads, params, run_keys, run_metrics, study
+from headneck_ros import cli, loads, param_files, params, run_keys, run_metrics, study
 import pytest
 
 
@@ -122,8 +122,8 @@ def test_a_failed_run_is_a_row_with_its_outcome(tmp_path, capsys):
 
 def test_base_case_applies_params_file_then_impact_options_then_set(tmp_path):
     path = tmp_path / 'p.yaml'
-    path.write_text(params.to_yaml(params.from_flat({'model.body_mass': 70.0,
-                                                     'model.neck_mass': 1.0})))
+    path.write_text(param_files.to_yaml(params.from_flat({'model.body_mass': 70.0,
+                                                          'model.neck_mass': 1.0})))
     from headneck_ros.commands import run_options
     import argparse
     parser = argparse.ArgumentParser()

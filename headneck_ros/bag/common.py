@@ -32,7 +32,7 @@ import os
 from pathlib import Path
 import re
 
-from headneck_ros import params as run_params
+from headneck_ros import param_files
 from headneck_ros.errors import BagError, HeadneckError
 import numpy as np
 from rosbags.rosbag2 import StoragePlugin
@@ -184,7 +184,7 @@ def write_params_file(folder, flat):
 
     """
     replace_text(Path(folder) / PARAMS_FILE,
-                 yaml.safe_dump(_plain(run_params.nest(flat)), sort_keys=True))
+                 yaml.safe_dump(_plain(param_files.nest(flat)), sort_keys=True))
 
 
 def parse_metadata(text):
@@ -314,6 +314,6 @@ def load_params(path):
     except BagError:
         pass
     try:
-        return run_params.read_file(path / PARAMS_FILE, node=None)
+        return param_files.read_file(path / PARAMS_FILE, node=None)
     except HeadneckError:
         return None

@@ -33,7 +33,7 @@ recorder's ``params.yaml``.
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from headneck_ros import params as run_params
+from headneck_ros import param_files
 from headneck_ros.bag.common import (ACCEL_STAMPED, custom_params_text, JOINT_STATE,
                                      METADATA_FILE, PARAMS_FILE, params_from_yaml,
                                      parse_metadata, RawMessage, TWIST_STAMPED,
@@ -113,7 +113,7 @@ def _params_of(layout, sinks, warnings):
     params_file = layout.path / PARAMS_FILE
     if not texts and layout.path.is_dir() and params_file.is_file():
         try:
-            return run_params.read_file(params_file, node=None), None
+            return param_files.read_file(params_file, node=None), None
         except HeadneckError:
             warnings.append(f'{params_file}: unreadable, run parameters unknown')
     if not texts:

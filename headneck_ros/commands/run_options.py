@@ -24,7 +24,7 @@ The options that define one run's inputs, for the verbs that solve runs (``study
 
 import argparse
 
-from headneck_ros import loads, params, run_keys
+from headneck_ros import loads, param_files, params, run_keys
 from headneck_ros.errors import HeadneckError
 import yaml
 
@@ -101,7 +101,7 @@ def base_case(args):
 
     The parameter file first, then the impact options, then each ``--set`` in order.
     """
-    run = params.load_file(args.params)[0] if getattr(args, 'params', None) \
+    run = param_files.load_file(args.params)[0] if getattr(args, 'params', None) \
         else params.RunParams()
     case = run_keys.Case(run, impact_of(args), 0.0)
     for text in getattr(args, 'set_values', []):
