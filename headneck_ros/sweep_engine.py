@@ -22,7 +22,8 @@ Python), cuts it into chunks of :data:`CHUNK` rows and runs each chunk through t
 batch kernel (:func:`headneck_ros.sweep_kernel.run_batch`): on local threads (the kernel
 releases the GIL), or on a Dask distributed cluster (``scheduler`` an address, or ``'local'``
 for a LocalCluster). A row's result depends only on its own inputs, so the table is the same
-whatever the chunks, the workers or the scheduler.
+whatever the chunks, the workers or the scheduler. :func:`run_values` runs rows whose values
+were chosen elsewhere (the Saltelli design of :mod:`headneck_ros.sensitivity`) the same way.
 
 The columns: ``sample`` (0..n-1), one per key of the file (the drawn or fixed values), the
 metrics of :data:`headneck_ros.run_metrics.METRIC_KEYS` and ``outcome``: ``success``,
@@ -412,16 +413,38 @@ def run(spec, samples, seed=0, sampling='random', run_params=None, t_end=T_END,
         One row per sample; ``attrs`` holds the sweep's settings.
 
     """
-    import pandas as pd
+    _check_settings(t_end, chunk)
+    columns = sweep_spec.draw(spec, samples, seed, sampling)
+    frame = run_values(spec, columns, run_params, t_end, tolerance, scheduler, workers, chunk,
+                       progress)
+    frame.attrs = {'source': spec.source, 'samples': int(samples), 'seed': int(seed),
+                   'sampling': sampling, 't_end': frame.attrs['t_end'],
+                   'tolerance': frame.attrs['tolerance']}
+    return frame
+
+
+def _check_settings(t_end, chunk):
     if not t_end > 0.0:
         raise HeadneckError(f't_end must be > 0 s, got {t_end!r}')
     if not (isinstance(chunk, int) and chunk >= 1):
         raise HeadneckError(f'chunk must be an integer >= 1, got {chunk!r}')
+
+
+def run_values(spec, columns, run_params=None, t_end=T_END, tolerance=None, scheduler=None,
+               workers=None, chunk=CHUNK, progress=False):
+    """
+    Run the rows of given values (a design made elsewhere); return the table as :func:`run`.
+
+    ``columns`` maps every key of ``spec`` to its (n,) values, as sweep_spec.draw or
+    sweep_spec.values_at return them; the other arguments are those of :func:`run`.
+    """
+    import pandas as pd
+    _check_settings(t_end, chunk)
+    samples = len(next(iter(columns.values())))
     run_params = run_params if run_params is not None else params.RunParams()
     tol = TOLERANCE if tolerance is None else tolerance
     run_params = params.from_flat({'solver.tolerance': tol}, run_params)
     case = reference_case(spec.fixed, run_params, sweep_spec.default_impact())
-    columns = sweep_spec.draw(spec, samples, seed, sampling)
     varied = {d.key.text: columns[d.key.text] for d in spec.varied}
     batch = build_batch(varied, samples, case)
     workers = workers or os.cpu_count() or 1
@@ -437,12 +460,12 @@ def run(spec, samples, seed=0, sampling='random', run_params=None, t_end=T_END,
     outcome = np.concatenate([r[0] for r in results])
     metrics = np.concatenate([r[2] for r in results])
     table = {'sample': np.arange(samples, dtype=np.int64)}
-    table.update(columns)
+    table.update({key: columns[key] for key in spec.keys})
     table.update({key: metrics[:, i] for i, key in enumerate(METRIC_KEYS)})
     table['outcome'] = [sweep_kernel.OUTCOMES[int(code)] for code in outcome]
     frame = pd.DataFrame(table)
-    frame.attrs = {'source': spec.source, 'samples': int(samples), 'seed': int(seed),
-                   'sampling': sampling, 't_end': float(t_end), 'tolerance': float(tol)}
+    frame.attrs = {'source': spec.source, 'samples': int(samples), 't_end': float(t_end),
+                   'tolerance': float(tol)}
     return frame
 
 
@@ -486,4 +509,4 @@ def write_parquet(frame, path):
 
 
 __all__ = ['Batch', 'build_batch', 'CHUNK', 'invalid_reason', 'load_params', 'reference_case',
-           'run', 'run_chunk', 'sweep', 'T_END', 'TOLERANCE', 'write_parquet']
+           'run', 'run_chunk', 'run_values', 'sweep', 'T_END', 'TOLERANCE', 'write_parquet']

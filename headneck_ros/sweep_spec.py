@@ -240,21 +240,36 @@ def draw(spec, n, seed=0, sampling='random'):
     The unit samples of the distributed keys come first (:func:`unit_samples`), one column
     per key in order; the same arguments give the same values.
     """
+    return values_at(spec, unit_samples(n, len(spec.varied), seed, sampling))
+
+
+def values_at(spec, u):
+    """
+    Return {key text: (n,) values} of every key from unit samples ``u``, in the spec's order.
+
+    ``u`` is (n, len(spec.varied)), one column per distributed key in order; each becomes its
+    distribution's inverse CDF (:meth:`Distribution.quantile`), the fixed keys are repeated.
+    The one place unit samples become values, for :func:`draw` and for designs made elsewhere
+    (the Saltelli points of :mod:`headneck_ros.sensitivity`).
+    """
     varied = spec.varied
-    u = unit_samples(n, len(varied), seed, sampling)
+    u = np.asarray(u, dtype=float)
+    if u.ndim != 2 or u.shape[1] != len(varied):
+        raise HeadneckError(f'unit samples of shape {u.shape}: expected (n, {len(varied)})')
+    n = u.shape[0]
     # The unit samples stay inside (0, 1): a normal's inverse CDF is finite there.
     u = np.clip(u, np.finfo(float).tiny, 1.0 - np.finfo(float).eps)
-    columns = {}
+    out = {}
     col = iter(range(len(varied)))
     for dist in spec.distributions:
         if dist.kind == 'fixed':
             value = dist.value
             dtype = object if isinstance(value, str) else \
                 np.int64 if isinstance(value, int) and not isinstance(value, bool) else float
-            columns[dist.key.text] = np.full(n, value, dtype=dtype)
+            out[dist.key.text] = np.full(n, value, dtype=dtype)
         else:
-            columns[dist.key.text] = dist.quantile(u[:, next(col)])
-    return columns
+            out[dist.key.text] = dist.quantile(u[:, next(col)])
+    return out
 
 
 def default_impact():

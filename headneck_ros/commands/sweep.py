@@ -25,9 +25,16 @@ def add_arguments(parser):
     parser.add_argument('--dist', metavar='FILE', required=True,
                         help='distribution file (YAML "parameters:", README "Sweeps")')
     parser.add_argument('--samples', type=int, required=True, help='rows to draw')
-    parser.add_argument('--seed', type=int, default=0, help='seed of the draw (default 0)')
     parser.add_argument('--sampling', choices=sweep_spec.SAMPLINGS, default='random',
                         help='random (default), lhs (Latin hypercube) or sobol (scrambled)')
+    add_engine_arguments(parser)
+    parser.add_argument('-o', '--output', metavar='OUT.parquet', required=True,
+                        help='Parquet file to write')
+
+
+def add_engine_arguments(parser):
+    """Add the options of the runs and of where they run (shared with ``sensitivity``)."""
+    parser.add_argument('--seed', type=int, default=0, help='seed of the draw (default 0)')
     parser.add_argument('--params', metavar='FILE',
                         help='ROS 2 parameter file of the base run (layout of '
                              'config/headneck.yaml)')
@@ -42,23 +49,33 @@ def add_arguments(parser):
     parser.add_argument('--workers', type=int,
                         help='local threads or LocalCluster processes (default: every core)')
     parser.add_argument('--no-progress', action='store_true', help='no progress bar')
-    parser.add_argument('-o', '--output', metavar='OUT.parquet', required=True,
-                        help='Parquet file to write')
 
 
-def main(args):
+def engine_inputs(args):
+    """
+    Check the options of :func:`add_engine_arguments`; return (run_params, spec, progress).
+
+    The base run of ``--params``, the SweepSpec of ``--dist`` checked on it, and whether to
+    show a progress bar.
+    """
     if args.samples < 1:
         raise HeadneckError(f'--samples must be >= 1, got {args.samples}')
+    if args.seed < 0:
+        raise HeadneckError(f'--seed must be >= 0, got {args.seed}')
     if args.workers is not None and args.workers < 1:
         raise HeadneckError(f'--workers must be >= 1, got {args.workers}')
     if args.tol is not None and not 1e-16 <= args.tol <= 1e-2:
         raise HeadneckError(f'--tol must be in [1e-16, 1e-2], got {args.tol:g}')
     run_params = sweep.load_params(args.params)
     spec = sweep_spec.load(args.dist, run_params, sweep_spec.default_impact())
+    return run_params, spec, not args.no_progress and sys.stderr.isatty()
+
+
+def main(args):
+    run_params, spec, progress = engine_inputs(args)
     start = time.perf_counter()
     frame = sweep.run(spec, args.samples, args.seed, args.sampling, run_params, args.t_end,
-                      args.tol, args.scheduler, args.workers,
-                      progress=not args.no_progress and sys.stderr.isatty())
+                      args.tol, args.scheduler, args.workers, progress=progress)
     elapsed = time.perf_counter() - start
     sweep.write_parquet(frame, args.output)
     counts = frame['outcome'].value_counts()
