@@ -35,6 +35,7 @@ VERBS = {
     'bag': 'Bag utilities: recover a bag whose recording was killed.',
     'study': "Vary one parameter, or run the paper's parametric studies, and report metrics.",
     'sweep': 'Run many runs drawn from a distribution file; write their metrics as Parquet.',
+    'sensitivity': "Sobol' sensitivity indices of metrics over a distribution file (SALib).",
 }
 
 
