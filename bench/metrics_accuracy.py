@@ -28,7 +28,7 @@ of the recorded duration), at the recorded pulse start, over the recorded span.
 import sys
 import time
 
-from headneck_ros import analysis, loads, params, run_metrics, solvers
+from headneck_ros import analysis, dense_grid, loads, params, run_metrics, solvers
 from headneck_ros.bag import read_bag
 
 
@@ -49,7 +49,7 @@ def pulses():
         start = time.perf_counter()
         dense = run_metrics.dense_metrics(run, impact, 1.0)
         elapsed = time.perf_counter() - start
-        tight = run_metrics.dense_metrics(run, impact, 1.0, rtol=run_metrics.DENSE_RTOL / 100)
+        tight = run_metrics.dense_metrics(run, impact, 1.0, rtol=dense_grid.DENSE_RTOL / 100)
         sampled = run_metrics.result_metrics(solvers.solve(run, impact, 1.0, 1000.0))
         error, key = _worst(dense.values, tight.values)
         hic = abs(_relative(dense.values['hic15'], tight.values['hic15']))

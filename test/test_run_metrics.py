@@ -23,7 +23,7 @@ uniform 100 kHz grid), for a 3 ms half-sine, the shortest pulse the issue names,
 
 from dataclasses import replace
 
-from headneck_ros import loads, metrics, model, params, run_metrics, solvers
+from headneck_ros import dense_grid, loads, metrics, model, params, run_metrics, solvers
 import numpy as np
 import pytest
 
@@ -110,7 +110,7 @@ def _relative(a, b):
 def test_dense_metrics_of_a_3ms_pulse_within_0_1_percent_of_a_much_denser_grid(shape):
     impact = [replace(PULSE_3MS[0], shape=shape)]
     dense = run_metrics.dense_metrics(RUN, impact, 0.3)
-    tight = run_metrics.dense_metrics(RUN, impact, 0.3, rtol=run_metrics.DENSE_RTOL / 100)
+    tight = run_metrics.dense_metrics(RUN, impact, 0.3, rtol=dense_grid.DENSE_RTOL / 100)
     assert dense.success and tight.success and dense.t_stop == 0.3
     assert tight.points > 3 * dense.points
     for key in run_metrics.METRIC_KEYS:
@@ -136,11 +136,11 @@ def test_dense_metrics_agree_with_a_uniform_100khz_grid():
 def test_dense_grid_takes_the_left_limit_of_a_jump():
     impact = loads.Impact(duration=0.003, start=0.05, shape='rectangle')
     compiled = loads.compile_loads([impact], 0.06)
-    t, jumps = run_metrics._initial_grid(compiled, 0.0, 0.1)
+    t, jumps = dense_grid.initial_grid(compiled, 0.0, 0.1)
     np.testing.assert_allclose(jumps, [0.05, 0.053], rtol=1e-15)
     for b in jumps:
         k = np.searchsorted(t, b)
-        assert t[k] == b and t[k - 1] == b - run_metrics.JUMP_OFFSET
+        assert t[k] == b and t[k - 1] == b - dense_grid.JUMP_OFFSET
     res = solvers.solve(RUN, [impact], times=t)
     a = np.hypot(res.kinematics['head_ax'], res.kinematics['head_az'])
     k = np.searchsorted(t, jumps[1])
