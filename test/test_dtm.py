@@ -267,18 +267,21 @@ def test_dtm_dense_output_between_steps():
 
 def test_exp_transform_equals_taylor_series():
     """E_k = (b/k) sum_j j Q_j E_(k-j) (DESIGN.md section 6) is the series of exp(b(q - c))."""
-    import sympy as sm
+    import mpmath
 
     from headneck_ros.transforms import _exp_pair
-    s = sm.symbols('s')
     b, low, high, order = 30.0, -0.56, 0.26, 12
-    q_expr = 0.3 + 0.8 * sm.sin(2 * s) - 0.1 * s ** 2
-    q = np.array([float(sm.series(q_expr, s, 0, order + 1).removeO().coeff(s, k))
-                  for k in range(order + 1)])
+    mpmath.mp.dps = 40
+
+    def q_of(s):
+        return 0.3 + 0.8 * mpmath.sin(2 * s) - 0.1 * s ** 2
+
+    # Taylor coefficients by mpmath's high-precision differentiation: an independent path.
+    q = np.array([float(c) for c in mpmath.taylor(q_of, 0, order)])
     eh, el = np.zeros(order + 1), np.zeros(order + 1)
     for k in range(order + 1):
         _exp_pair(q, b, low, high, eh, el, k)
-    for expr, got in ((sm.exp(b * (q_expr - high)), eh), (sm.exp(b * (low - q_expr)), el)):
-        poly = sm.series(expr, s, 0, order + 1).removeO()
-        want = np.array([float(poly.coeff(s, k)) for k in range(order + 1)])
+    for f, got in ((lambda s: mpmath.exp(b * (q_of(s) - high)), eh),
+                   (lambda s: mpmath.exp(b * (low - q_of(s))), el)):
+        want = np.array([float(c) for c in mpmath.taylor(f, 0, order)])
         np.testing.assert_allclose(got, want, rtol=1e-12, atol=1e-12 * np.abs(want).max())
