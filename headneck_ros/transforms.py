@@ -100,81 +100,14 @@ def inputs(pieces, t, left, order, out):
                 fac *= c1 / (k + 1)
 
 
-# The Cauchy products come in groups summed in one loop: the additions of one sum wait for each
-# other, those of independent sums overlap. Each sum keeps its order (j ascending).
-
-
-@njit(cache=True, inline='always')
-def _conv2(a0, b0, a1, b1, k):
-    """Cauchy product coefficients sum_j a_j b_(k-j) (DTM of a product) of two pairs."""
-    s0 = 0.0
-    s1 = 0.0
-    for j in range(k + 1):
-        s0 += a0[j] * b0[k - j]
-        s1 += a1[j] * b1[k - j]
-    return s0, s1
-
-
-@njit(cache=True, inline='always')
-def _conv3(a0, b0, a1, b1, a2, b2, k):
-    """Cauchy product coefficients of three pairs, as :func:`_conv2`."""
-    s0 = 0.0
-    s1 = 0.0
-    s2 = 0.0
-    for j in range(k + 1):
-        s0 += a0[j] * b0[k - j]
-        s1 += a1[j] * b1[k - j]
-        s2 += a2[j] * b2[k - j]
-    return s0, s1, s2
-
-
-@njit(cache=True, inline='always')
-def _conv4(a0, b0, a1, b1, a2, b2, a3, b3, k):
-    """Cauchy product coefficients of four pairs, as :func:`_conv2`."""
-    s0 = 0.0
-    s1 = 0.0
-    s2 = 0.0
-    s3 = 0.0
-    for j in range(k + 1):
-        s0 += a0[j] * b0[k - j]
-        s1 += a1[j] * b1[k - j]
-        s2 += a2[j] * b2[k - j]
-        s3 += a3[j] * b3[k - j]
-    return s0, s1, s2, s3
-
-
-@njit(cache=True, inline='always')
-def _sincos3(x, sx, cx, y, sy, cy, z, sz, cz, k):
-    """
-    Order-k transforms of sin and cos of the series x, y and z (DESIGN.md section 4).
-
-    S_k = (1/k) sum_(j=1..k) j X_j C_(k-j), C_k = -(1/k) sum_(j=1..k) j X_j S_(k-j).
-    """
-    if k == 0:
-        sx[0], cx[0] = math.sin(x[0]), math.cos(x[0])
-        sy[0], cy[0] = math.sin(y[0]), math.cos(y[0])
-        sz[0], cz[0] = math.sin(z[0]), math.cos(z[0])
-        return
-    ax = bx = ay = by = az = bz = 0.0
-    for j in range(1, k + 1):
-        ax += j * x[j] * cx[k - j]
-        bx += j * x[j] * sx[k - j]
-        ay += j * y[j] * cy[k - j]
-        by += j * y[j] * sy[k - j]
-        az += j * z[j] * cz[k - j]
-        bz += j * z[j] * sz[k - j]
-    sx[k], cx[k] = ax / k, -bx / k
-    sy[k], cy[k] = ay / k, -by / k
-    sz[k], cz[k] = az / k, -bz / k
-
-
 @njit(cache=True, inline='always')
 def _exp_pair(q, b, low, high, eh, el, k):
     """
     Order-k transforms of exp(b (q - high)) into eh and exp(b (low - q)) into el.
 
     E_k = (b/k) sum_(j=1..k) j Q_j E_(k-j) for E = exp(b (q - c)) (DESIGN.md section 6); the
-    second has the rate -b.
+    second has the rate -b. The recurrence of the stops in :func:`taylor` (written out there
+    with its other sums of the same order), on its own for its test.
     """
     if k == 0:
         eh[0] = math.exp(b * (q[0] - high))
@@ -192,12 +125,19 @@ _MASKED_POINTS = 21
 
 
 @njit(cache=True, inline='always')
-def _live(row, n):
-    """Return True unless row[0..n] are all zero (an input without effect on this expansion)."""
+def _live(F, row, n):
+    """Return True unless F[row, 0..n] are all zero (an input without effect here)."""
     for k in range(n + 1):
-        if row[k] != 0.0:
+        if F[row, k] != 0.0:
             return True
     return False
+
+
+# Rows of the work array W of taylor. W, Q, U and F are indexed by (row, order) directly: a row
+# taken as an array of its own (W[0]) is a view whose reference count numba updates, an atomic
+# operation, and there were some hundred of them in a call.
+(_S_XI, _C_XI, _S_PS, _C_PS, _S_TH, _C_TH, _TH, _P1, _W3, _W4, _UA0, _UA1, _UA2, _DM12, _DM13,
+ _DM23, _EH0, _EL0, _EH1, _EL1) = range(WORK_ROWS)
 
 
 @njit(cache=True)
@@ -210,7 +150,9 @@ def taylor(x, t, left, order, p, pieces, points, Q, U, W, F):
     With order 1, U[:, 1] is du/dt: the right-hand side the RK4 steps use.
 
     Products with an input that is zero over the whole expansion (no activation, no force on a
-    point, sin alpha = 0) are skipped: with finite coefficients they add exactly zero.
+    point, sin alpha = 0) are skipped: with finite coefficients they add exactly zero. The sums
+    of one order are grouped in two passes over j (each sum still adds its terms with j
+    ascending): those over the coefficients below the order, then those with the new ones.
     """
     m_h, m_n, length, h = p[P_HEAD_MASS], p[P_NECK_MASS], p[P_NECK_LENGTH], p[P_HEAD_COM]
     h_zz, n_zz, g, alpha = p[P_HEAD_INERTIA], p[P_NECK_INERTIA], p[P_GRAVITY], p[P_AXIS_ANGLE]
@@ -223,6 +165,7 @@ def taylor(x, t, left, order, p, pieces, points, Q, U, W, F):
     published = p[P_PUBLISHED] > 0.5
     lo0, lo1, hi0, hi1 = p[P_ROM_MIN], p[P_ROM_MIN + 1], p[P_ROM_MAX], p[P_ROM_MAX + 1]
     am0, am1, b0, b1 = p[P_ROM_MOMENT], p[P_ROM_MOMENT + 1], p[P_ROM_RATE], p[P_ROM_RATE + 1]
+    stops0, stops1 = am0 != 0.0, am1 != 0.0
     a = m_n * length / 2.0 + m_h * length
     mlh = m_h * length * h
     mh = m_h * h
@@ -231,38 +174,88 @@ def taylor(x, t, left, order, p, pieces, points, Q, U, W, F):
     for i in range(3):
         Q[i, 0] = x[i]
         U[i, 0] = x[3 + i]
-    s_xi, c_xi, s_ps, c_ps, s_th, c_th = W[0], W[1], W[2], W[3], W[4], W[5]
-    th, p1, w3, w4 = W[6], W[7], W[8], W[9]
-    # n A_n of u (the coefficients of du/dt) and the coefficients of M12, M13, M23 for the
-    # terms of M(q) q'' below.
-    ua0, ua1, ua2, dm12, dm13, dm23 = W[10], W[11], W[12], W[13], W[14], W[15]
-    # exp(b (q - q_max)) and exp(b (q_min - q)) of the neck and head range-of-motion stops.
-    eh0, el0, eh1, el1 = W[16], W[17], W[18], W[19]
-    act = F[3]
-    act_live = _live(act, order)
+    act_live = _live(F, 3, order)
     n_pts = points.shape[0]
     # Bits 3j, 3j+1, 3j+2: force x, force z, moment of point j act in this expansion (tested
     # once here, not at every order; points past the 21st count as acting).
     live_mask = 0
     for j in range(min(n_pts, _MASKED_POINTS)):
         for c in range(3):
-            if _live(F[4 + 3 * j + c], order):
+            if _live(F, 4 + 3 * j + c, order):
                 live_mask |= 1 << (3 * j + c)
     for k in range(order):
-        th[k] = Q[0, k] + Q[1, k]
-        _sincos3(Q[0], s_xi, c_xi, Q[1], s_ps, c_ps, th, s_th, c_th, k)
+        W[_TH, k] = Q[0, k] + Q[1, k]
+        if k == 0:
+            # sin, cos and the stops' exponentials of the series' first terms.
+            q0, q1, th0 = Q[0, 0], Q[1, 0], W[_TH, 0]
+            W[_S_XI, 0], W[_C_XI, 0] = math.sin(q0), math.cos(q0)
+            W[_S_PS, 0], W[_C_PS, 0] = math.sin(q1), math.cos(q1)
+            W[_S_TH, 0], W[_C_TH, 0] = math.sin(th0), math.cos(th0)
+            if stops0:
+                W[_EH0, 0] = math.exp(b0 * (q0 - hi0))
+                W[_EL0, 0] = math.exp(b0 * (lo0 - q0))
+            if stops1:
+                W[_EH1, 0] = math.exp(b1 * (q1 - hi1))
+                W[_EL1, 0] = math.exp(b1 * (lo1 - q1))
+            w1 = U[0, 0] * U[1, 0]
+            w2 = U[1, 0] * U[1, 0]
+            w3 = U[0, 0] * U[0, 0]
+        else:
+            # The sums over the coefficients below k (DESIGN.md sections 4 and 6): sin/cos
+            # S_k = (1/k) sum_(j=1..k) j X_j C_(k-j), C_k = -(1/k) sum_(j=1..k) j X_j S_(k-j),
+            # E_k = (b/k) sum_(j=1..k) j Q_j E_(k-j) for E = exp(b (q - c)) (the second
+            # exponential has the rate -b), and the velocity products u_i u_j.
+            ax = bx = ay = by = az = bz = 0.0
+            sh0 = sl0 = sh1 = sl1 = 0.0
+            w1 = U[0, 0] * U[1, k]
+            w2 = U[1, 0] * U[1, k]
+            w3 = U[0, 0] * U[0, k]
+            for j in range(1, k + 1):
+                i = k - j
+                # j Q_j = U_(j-1) (Q is the integral of U).
+                jx, jy = U[0, j - 1], U[1, j - 1]
+                jz = jx + jy
+                ax += jx * W[_C_XI, i]
+                bx += jx * W[_S_XI, i]
+                ay += jy * W[_C_PS, i]
+                by += jy * W[_S_PS, i]
+                az += jz * W[_C_TH, i]
+                bz += jz * W[_S_TH, i]
+                if stops0:
+                    sh0 += jx * W[_EH0, i]
+                    sl0 += jx * W[_EL0, i]
+                if stops1:
+                    sh1 += jy * W[_EH1, i]
+                    sl1 += jy * W[_EL1, i]
+                w1 += U[0, j] * U[1, i]
+                w2 += U[1, j] * U[1, i]
+                w3 += U[0, j] * U[0, i]
+            inv = 1.0 / k
+            W[_S_XI, k], W[_C_XI, k] = ax * inv, -bx * inv
+            W[_S_PS, k], W[_C_PS, k] = ay * inv, -by * inv
+            W[_S_TH, k], W[_C_TH, k] = az * inv, -bz * inv
+            if stops0:
+                W[_EH0, k] = b0 * inv * sh0
+                W[_EL0, k] = -b0 * inv * sl0
+            if stops1:
+                W[_EH1, k] = b1 * inv * sh1
+                W[_EL1, k] = -b1 * inv * sl1
+        W[_W3, k] = w3
+        W[_P1, k] = 2.0 * w1 + w2
+        W[_W4, k] = w3 + W[_P1, k]
         if k == 0:
             # M(q(t_n)), DESIGN.md section 2, and its inverse (symmetric 3x3 by cofactors).
+            c_ps0 = W[_C_PS, 0]
             m11 = h_zz + n_zz + m_n * length ** 2 / 4.0 + m_h * (length ** 2 + h ** 2) \
-                + 2.0 * mlh * c_ps[0]
+                + 2.0 * mlh * c_ps0
             m22 = h_zz + m_h * h ** 2
             m33 = m_tot
             if published:
                 m12 = m13 = m23 = 0.0
             else:
-                m12 = h_zz + m_h * h ** 2 + mlh * c_ps[0]
-                m13 = a * (c_xi[0] * ca - s_xi[0] * sa) + mh * (c_th[0] * ca - s_th[0] * sa)
-                m23 = mh * (c_th[0] * ca - s_th[0] * sa)
+                m12 = h_zz + m_h * h ** 2 + mlh * c_ps0
+                m23 = mh * (W[_C_TH, 0] * ca - W[_S_TH, 0] * sa)
+                m13 = a * (W[_C_XI, 0] * ca - W[_S_XI, 0] * sa) + m23
             i11 = m22 * m33 - m23 * m23
             i12 = m13 * m23 - m12 * m33
             i13 = m12 * m23 - m13 * m22
@@ -277,100 +270,124 @@ def taylor(x, t, left, order, p, pieces, points, Q, U, W, F):
             i23 /= det
             i33 /= det
         else:
-            dm12[k] = mlh * c_ps[k]
+            W[_DM12, k] = mlh * W[_C_PS, k]
             if not published:
-                dm23[k] = mh * (c_th[k] * ca - s_th[k] * sa)
-                dm13[k] = a * (c_xi[k] * ca - s_xi[k] * sa) + dm23[k]
-        # Velocity products (DESIGN.md section 2, c1..c3).
-        w1, w2, w3[k] = _conv3(U[0], U[1], U[1], U[1], U[0], U[0], k)
-        p1[k] = 2.0 * w1 + w2
-        w4[k] = w3[k] + p1[k]
-        e1, e2, e3, e4 = _conv4(s_ps, p1, s_ps, w3, s_xi, w3, s_th, w4, k)
+                W[_DM23, k] = mh * (W[_C_TH, k] * ca - W[_S_TH, k] * sa)
+                W[_DM13, k] = a * (W[_C_XI, k] * ca - W[_S_XI, k] * sa) + W[_DM23, k]
+        # The sums with the new coefficients: the velocity terms c1..c3 (DESIGN.md section 2)
+        # and sum_(m=1..k) M_m A_(k-m) of M(q) q'' from the higher coefficients of M (A_n the
+        # coefficients of du/dt).
+        e1 = W[_S_PS, 0] * W[_P1, k]
+        e2 = W[_S_PS, 0] * W[_W3, k]
+        e3 = W[_S_XI, 0] * W[_W3, k]
+        e4 = W[_S_TH, 0] * W[_W4, k]
+        e5 = W[_C_XI, 0] * W[_W3, k]
+        e6 = W[_C_TH, 0] * W[_W4, k]
+        m0 = m1 = m2 = 0.0
+        for j in range(1, k + 1):
+            i = k - j
+            e1 += W[_S_PS, j] * W[_P1, i]
+            e2 += W[_S_PS, j] * W[_W3, i]
+            e3 += W[_S_XI, j] * W[_W3, i]
+            e4 += W[_S_TH, j] * W[_W4, i]
+            if sa != 0.0:
+                e5 += W[_C_XI, j] * W[_W3, i]
+                e6 += W[_C_TH, j] * W[_W4, i]
+            a0, a1, a2 = W[_UA0, i + 1], W[_UA1, i + 1], W[_UA2, i + 1]
+            m0 += 2.0 * W[_DM12, j] * a0
+            if not published:
+                m0 += W[_DM12, j] * a1 + W[_DM13, j] * a2
+                m1 += W[_DM12, j] * a0 + W[_DM23, j] * a2
+                m2 += W[_DM13, j] * a0 + W[_DM23, j] * a1
         c1 = -mlh * e1
         c2 = mlh * e2
         # sin(x + alpha) = sin x cos alpha + cos x sin alpha, coefficient-wise.
         if sa != 0.0:
-            e5, e6 = _conv2(c_xi, w3, c_th, w4, k)
             c3 = -a * (ca * e3 + sa * e5) - mh * (ca * e4 + sa * e6)
         else:
             c3 = -a * (ca * e3) - mh * (ca * e4)
         delta = 1.0 if k == 0 else 0.0
         # Gravity (DESIGN.md section 2, G) and joints (paper eq. 18), both absent when published.
-        r0 = F[0, k] - c1 + a * g * s_xi[k] + mh * g * s_th[k]
-        r1 = F[1, k] - c2 + mh * g * s_th[k]
-        r2 = F[2, k] - c3 - delta * m_tot * g * math.sin(alpha)
+        r0 = F[0, k] - c1 + a * g * W[_S_XI, k] + mh * g * W[_S_TH, k]
+        r1 = F[1, k] - c2 + mh * g * W[_S_TH, k]
+        r2 = F[2, k] - c3 - delta * m_tot * g * sa
         r0 -= k0 * (Q[0, k] - delta * q00) + d0 * U[0, k]
         r1 -= k1 * (Q[1, k] - delta * q01) + d1 * U[1, k]
         r2 -= k2 * (Q[2, k] - delta * q02) + d2 * U[2, k]
         # Range-of-motion stops (DESIGN.md section 6): tau = -a [exp(b (q - q_max))
-        # - exp(b (q_min - q))]; E = exp(b (q - c)) has E_k = (b/k) sum_(j=1..k) j Q_j E_(k-j).
-        if am0 != 0.0:
-            _exp_pair(Q[0], b0, lo0, hi0, eh0, el0, k)
-            r0 -= am0 * (eh0[k] - el0[k])
-        if am1 != 0.0:
-            _exp_pair(Q[1], b1, lo1, hi1, eh1, el1, k)
-            r1 -= am1 * (eh1[k] - el1[k])
+        # - exp(b (q_min - q))].
+        if stops0:
+            r0 -= am0 * (W[_EH0, k] - W[_EL0, k])
+        if stops1:
+            r1 -= am1 * (W[_EH1, k] - W[_EL1, k])
         # Muscle activation u(t) adds u K_a (q - q0) + u D_a qdot on the two neck joints.
         if act_live:
-            aq0, au0, aq1, au1 = _conv4(act, Q[0], act, U[0], act, Q[1], act, U[1], k)
-            r0 -= ka0 * (aq0 - q00 * act[k]) + da0 * au0
-            r1 -= ka1 * (aq1 - q01 * act[k]) + da1 * au1
+            aq0 = au0 = aq1 = au1 = 0.0
+            for j in range(k + 1):
+                i = k - j
+                aq0 += F[3, j] * Q[0, i]
+                au0 += F[3, j] * U[0, i]
+                aq1 += F[3, j] * Q[1, i]
+                au1 += F[3, j] * U[1, i]
+            r0 -= ka0 * (aq0 - q00 * F[3, k]) + da0 * au0
+            r1 -= ka1 * (aq1 - q01 * F[3, k]) + da1 * au1
         # Point loads through J(q)^T f (paper eq. 20, DESIGN.md section 2).
         for j in range(n_pts):
             base = 4 + 3 * j
-            fx, fz, my = F[base], F[base + 1], F[base + 2]
             live = 7 if j >= _MASKED_POINTS else (live_mask >> (3 * j)) & 7
             if live == 0:
                 continue
-            live_x, live_z = (live & 1) != 0, (live & 2) != 0
             d, r = points[j, 0], points[j, 1]
-            fwx, fwz = W[WORK_ROWS + 2 * j], W[WORK_ROWS + 1 + 2 * j]
+            fwx, fwz = WORK_ROWS + 2 * j, WORK_ROWS + 1 + 2 * j
             if points[j, 2] > 0.5:
                 # head frame axes in (x, z): x_h = (cos th, -sin th), z_h = (sin th, cos th)
-                xc, zs, xs, zc = _conv4(fx, c_th, fz, s_th, fx, s_th, fz, c_th, k)
-                fwx[k] = xc + zs
-                fwz[k] = -xs + zc
-                live_x = live_z = True
+                xc = zs = xs = zc = 0.0
+                for n in range(k + 1):
+                    i = k - n
+                    xc += F[base, n] * W[_C_TH, i]
+                    zs += F[base + 1, n] * W[_S_TH, i]
+                    xs += F[base, n] * W[_S_TH, i]
+                    zc += F[base + 1, n] * W[_C_TH, i]
+                W[fwx, k] = xc + zs
+                W[fwz, k] = -xs + zc
+                live = live | 3
             else:
-                fwx[k] = fx[k]
-                fwz[k] = fz[k]
-            # The world-frame force against the head axis and the neck (J(q)^T f).
+                W[fwx, k] = F[base, k]
+                W[fwz, k] = F[base + 1, k]
+            # The world-frame force against the head axis and the neck (J(q)^T f); a force
+            # component that is zero over the expansion adds exactly zero.
             xc = xs = zs = zc = xn = zn = 0.0
-            if live_x and live_z:
-                xc, zs, xn, zn = _conv4(fwx, c_th, fwz, s_th, fwx, c_xi, fwz, s_xi, k)
-                if r != 0.0:
-                    xs, zc = _conv2(fwx, s_th, fwz, c_th, k)
-            elif live_x:
-                xc, xn = _conv2(fwx, c_th, fwx, c_xi, k)
-                if r != 0.0:
-                    xs, _ = _conv2(fwx, s_th, fwx, s_th, k)
-            elif live_z:
-                zs, zn = _conv2(fwz, s_th, fwz, s_xi, k)
-                if r != 0.0:
-                    zc, _ = _conv2(fwz, c_th, fwz, c_th, k)
-            head = d * (xc - zs) - r * (xs + zc) + my[k]
+            if live & 1:
+                for n in range(k + 1):
+                    i = k - n
+                    xc += W[fwx, n] * W[_C_TH, i]
+                    xs += W[fwx, n] * W[_S_TH, i]
+                    xn += W[fwx, n] * W[_C_XI, i]
+            if live & 2:
+                for n in range(k + 1):
+                    i = k - n
+                    zs += W[fwz, n] * W[_S_TH, i]
+                    zc += W[fwz, n] * W[_C_TH, i]
+                    zn += W[fwz, n] * W[_S_XI, i]
+            if r == 0.0:
+                xs = zc = 0.0
+            head = d * (xc - zs) - r * (xs + zc) + F[base + 2, k]
             r0 += length * (xn - zn) + head
             r1 += head
-            r2 += ca * fwx[k] + sa * fwz[k]
-        # Terms of M(q) q'' from the higher coefficients of M: sum_(m>=1) M_m A_(k-m).
-        if published:
-            for m in range(1, k + 1):
-                r0 -= 2.0 * dm12[m] * ua0[k - m + 1]
-        else:
-            for m in range(1, k + 1):
-                a0, a1, a2 = ua0[k - m + 1], ua1[k - m + 1], ua2[k - m + 1]
-                r0 -= 2.0 * dm12[m] * a0 + dm12[m] * a1 + dm13[m] * a2
-                r1 -= dm12[m] * a0 + dm23[m] * a2
-                r2 -= dm13[m] * a0 + dm23[m] * a1
+            r2 += ca * W[fwx, k] + sa * W[fwz, k]
+        r0 -= m0
+        r1 -= m1
+        r2 -= m2
         acc0 = i11 * r0 + i12 * r1 + i13 * r2
         acc1 = i12 * r0 + i22 * r1 + i23 * r2
         acc2 = i13 * r0 + i23 * r1 + i33 * r2
-        Q[0, k + 1] = U[0, k] / (k + 1)
-        Q[1, k + 1] = U[1, k] / (k + 1)
-        Q[2, k + 1] = U[2, k] / (k + 1)
-        U[0, k + 1] = acc0 / (k + 1)
-        U[1, k + 1] = acc1 / (k + 1)
-        U[2, k + 1] = acc2 / (k + 1)
-        ua0[k + 1] = U[0, k + 1] * (k + 1)
-        ua1[k + 1] = U[1, k + 1] * (k + 1)
-        ua2[k + 1] = U[2, k + 1] * (k + 1)
+        inv = 1.0 / (k + 1)
+        Q[0, k + 1] = U[0, k] * inv
+        Q[1, k + 1] = U[1, k] * inv
+        Q[2, k + 1] = U[2, k] * inv
+        U[0, k + 1] = acc0 * inv
+        U[1, k + 1] = acc1 * inv
+        U[2, k + 1] = acc2 * inv
+        W[_UA0, k + 1] = acc0
+        W[_UA1, k + 1] = acc1
+        W[_UA2, k + 1] = acc2
