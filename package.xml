@@ -47,6 +47,7 @@
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-hypothesis</test_depend>
   <test_depend>python3-sympy</test_depend>
+  <test_depend>python3-mpmath</test_depend>
   <!-- The independent MCAP reader of the tests (it brings the mcap package). -->
   <test_depend>mcap-ros2-support</test_depend>
   <test_depend>python3-colcon-common-extensions</test_depend>

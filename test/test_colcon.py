@@ -83,6 +83,7 @@ KEYS = {
     'rosgraph_msgs': 'rosgraph_msgs', 'ament_index_python': 'ament_index_python',
     'launch': 'launch', 'launch_ros': 'launch_ros',
     'pytest': 'python3-pytest', 'hypothesis': 'python3-hypothesis', 'sympy': 'python3-sympy',
+    'mpmath': 'python3-mpmath',
     'mcap': 'mcap-ros2-support', 'mcap_ros2': 'mcap-ros2-support',
     'ament_copyright': 'ament_copyright', 'ament_flake8': 'ament_flake8',
     'ament_pep257': 'ament_pep257',
