@@ -56,7 +56,7 @@ CONSTS = np.array([metrics.G0, metrics.BRIC_CRITICAL_WY, metrics.NIJ_TENSION,
                    metrics.HIC15_WINDOW, metrics.HIC36_WINDOW, metrics.A3MS_DURATION])
 """The metric constants, indexed by the C_* numbers, from headneck_ros.metrics."""
 
-_BISECTIONS = 30  # halvings of a step locating a DAMAGE extremum: d is flat there
+_NEWTON = 40  # at most, locating a DAMAGE extremum (d is flat there; about 5 are used)
 _WINDOW_SLACK = 1e-9  # as headneck_ros.metrics.acceleration: a window of exactly W counts
 
 
@@ -216,13 +216,45 @@ def _segment_of(t, n, time, start):
 
 
 @njit(cache=True, nogil=True)
+def _hic_start(t, a, big_f, n, i, limit, window, best, bi, bj):
+    """
+    Best (HIC, i, j) of the pairs starting at sample i against (best, bi, bj) (:func:`hic`).
+
+    A pair can beat ``best`` only if I^5 > best^2 d^3 (HIC^2 = I^5 / d^3): tested by
+    products, with a margin far above their rounding, before the value itself.
+    """
+    ti, fi = t[i], big_f[i]
+    beat = best * best * (1.0 - 1e-9)
+    j = i + 1
+    while j < n and t[j] - ti <= limit:
+        d, integral = t[j] - ti, big_f[j] - fi
+        if integral > 0.0 and d > 0.0:
+            i2 = integral * integral
+            if i2 * i2 * integral > beat * (d * d * d):
+                v = _hic_value(d, integral)
+                if v > best:
+                    best, bi, bj = v, i, j
+                    beat = best * best * (1.0 - 1e-9)
+        j += 1
+    if j < n:
+        # The window of exactly W from t_i, ending inside segment j - 1.
+        end = ti + window
+        if end < t[n - 1]:
+            s = _segment_of(t, n, end, max(j - 1, i))
+            v = _hic_value(window, _f_at(t, a, big_f, n, end, s) - fi)
+            if v > best:
+                best, bi, bj = v, i, s
+    return best, bi, bj
+
+
+@njit(cache=True, nogil=True)
 def hic(t, a, big_f, n, window, floor=0.0):
     """
     HIC of |a| (g) on t[:n] with window <= ``window``: pairs of samples, then refinement.
 
-    ``big_f`` is :func:`cumulative_integral` of a. The pairs are visited by start sample in
-    the order of their bound W max(a over the window)^2.5 (a sliding maximum) and stop when it
-    falls below the best; windows of exactly W (t2 = t1 + W) are included. The best pair is
+    ``big_f`` is :func:`cumulative_integral` of a. The pairs of a start sample are visited
+    only if its bound W max(a over the window)^2.5 (a sliding maximum) reaches the best so far,
+    the start of the largest bound first; windows of exactly W (t2 = t1 + W) are included. The best pair is
     refined with its ends free in the neighbouring segments (:func:`_refine_pair`). ``floor``
     is a value known to be reached (HIC15 for HIC36: its windows are among HIC36's).
     """
@@ -246,26 +278,18 @@ def hic(t, a, big_f, n, window, floor=0.0):
             head += 1
         m = a[dq[head]]
         bound[i] = min(limit, t[n - 1] - t[i]) * m * m * math.sqrt(m)
-    order = np.argsort(-bound)
+    # The start of the largest bound first (it sets a high best at once), then every other
+    # start whose bound reaches the best so far, in sample order: no sort.
+    top = 0
+    for i in range(1, n):
+        if bound[i] > bound[top]:
+            top = i
     best, bi, bj = floor, -1, -1
-    for r in range(n):
-        i = order[r]
-        if bound[i] < best * (1.0 - 1e-9) or bound[i] == 0.0:
-            break
-        j = i + 1
-        while j < n and t[j] - t[i] <= limit:
-            v = _hic_value(t[j] - t[i], big_f[j] - big_f[i])
-            if v > best:
-                best, bi, bj = v, i, j
-            j += 1
-        if j < n:
-            # The window of exactly W from t_i, ending inside segment j - 1.
-            end = t[i] + window
-            if end < t[n - 1]:
-                s = _segment_of(t, n, end, max(j - 1, i))
-                v = _hic_value(window, _f_at(t, a, big_f, n, end, s) - big_f[i])
-                if v > best:
-                    best, bi, bj = v, i, s
+    for r in range(-1, n):
+        i = top if r < 0 else r
+        if (r >= 0 and i == top) or bound[i] < best * (1.0 - 1e-9) or bound[i] == 0.0:
+            continue
+        best, bi, bj = _hic_start(t, a, big_f, n, i, limit, window, best, bi, bj)
     if bi < 0:
         return best
     for p in range(max(bi - 2, 0), min(bi + 2, n - 1)):
@@ -462,7 +486,7 @@ def damage(t, alpha, n, k, a1, beta):
     (each interval's parabola has the mean curvature of its neighbours' parabolas: third
     order on a smooth stretch, where metrics.damage's first-order hold needs denser samples);
     steps longer than a quarter of the damped period are split. The largest |d| is refined
-    where d' changes sign near it (bisection on the closed form).
+    where d' changes sign near it (Newton's method on the closed form).
     """
     if n < 2:
         return 0.0
@@ -481,7 +505,10 @@ def damage(t, alpha, n, k, a1, beta):
         h = h_all / pieces
         u2 = _curvature(t, alpha, n, i) if h_all > JUMP_GAP else 0.0
         u1 = (alpha[i + 1] - alpha[i]) / h_all - u2 * h_all
-        if h != last_h:
+        # The intervals of one DTM step differ by the rounding of their ends only: their
+        # transition is computed once (an error of 1e-13 h in its interval, far below the
+        # sampling's).
+        if abs(h - last_h) > 1e-13 * h:
             p11, p12, p21, p22 = _transition(k, c, h)
             last_h = h
         for sub in range(pieces):
@@ -497,16 +524,28 @@ def damage(t, alpha, n, k, a1, beta):
             v = p21 * hd + p22 * hv + bb + 2.0 * cc * h
             peak = max(peak, abs(d))
             if v_start * v < 0.0 and max(abs(d), abs(d_start)) > 0.8 * peak:
-                # An extremum of d inside this piece, near the largest so far: bisection on d'.
+                # An extremum of d inside this piece, near the largest so far: d' = 0 by
+                # Newton's method on the closed form (d'' = alpha - c d' - k d), safeguarded:
+                # a halving of the bracket of the sign change where a step leaves it or does
+                # not halve the previous one.
                 lo, hi = 0.0, h
-                for _ in range(_BISECTIONS):
-                    mid = 0.5 * (lo + hi)
-                    _, vm = _osc_state(k, c, d_start, v_start, w0, w1, u2, mid)
+                tau = 0.5 * h
+                last = h
+                for _ in range(_NEWTON):
+                    dm, vm = _osc_state(k, c, d_start, v_start, w0, w1, u2, tau)
                     if (vm > 0.0) == (v_start > 0.0):
-                        lo = mid
+                        lo = tau
                     else:
-                        hi = mid
-                de, _ = _osc_state(k, c, d_start, v_start, w0, w1, u2, 0.5 * (lo + hi))
+                        hi = tau
+                    am = w0 + tau * (w1 + tau * u2) - c * vm - k * dm
+                    nxt = tau - vm / am if am != 0.0 else math.nan
+                    if not (lo < nxt < hi) or abs(nxt - tau) > 0.5 * last:
+                        nxt = 0.5 * (lo + hi)
+                    last = abs(nxt - tau)
+                    tau = nxt
+                    if last <= 1e-13 * h:
+                        break
+                de, _ = _osc_state(k, c, d_start, v_start, w0, w1, u2, tau)
                 peak = max(peak, abs(de))
     return beta * peak
 
