@@ -105,7 +105,7 @@ def step(x, t, target, order, safety, p, pieces, points, min_step, rk4_step, Q, 
     h_dtm = rho * safety
     use_rk4 = not ok or not h_dtm >= min_step
     non_finite = not ok
-    d0 = d1[:0]
+    d0 = d1  # not read after a DTM step (an array all the same, not a view: see taylor)
     if use_rk4:
         h, target, d0 = rk4.bounded_step(x, t, target, rk4_step, p, pieces, points, Q, U, W, F,
                                          x_new, d1)
@@ -115,14 +115,13 @@ def step(x, t, target, order, safety, p, pieces, points, min_step, rk4_step, Q, 
         if h_dtm < h:
             h = h_dtm
             target = t + h
-        for i in range(3):
-            qv = 0.0
-            uv = 0.0
-            for k in range(order, -1, -1):
-                qv = qv * h + Q[i, k]
-                uv = uv * h + U[i, k]
-            x_new[i] = qv
-            x_new[3 + i] = uv
+        # The six Horner chains side by side (each a chain of dependent multiply-adds).
+        q0 = q1 = q2 = u0 = u1 = u2 = 0.0
+        for k in range(order, -1, -1):
+            q0, q1, q2 = q0 * h + Q[0, k], q1 * h + Q[1, k], q2 * h + Q[2, k]
+            u0, u1, u2 = u0 * h + U[0, k], u1 * h + U[1, k], u2 * h + U[2, k]
+        x_new[0], x_new[1], x_new[2] = q0, q1, q2
+        x_new[3], x_new[4], x_new[5] = u0, u1, u2
         ok = rk4.finite(x_new)
     return h, target, use_rk4, ok, non_finite, d0
 
@@ -188,6 +187,7 @@ def propagate(x0, t0, t_end, samples, order, p, pieces, points, breaks, max_step
         si = sj
         h_min = min(h_min, h)
         h_max = max(h_max, h)
-        x[:] = x_new
+        for i in range(6):
+            x[i] = x_new[i]
         t = target
     return t, x, outcome, steps, fallbacks, si, h_min, h_max, non_finite

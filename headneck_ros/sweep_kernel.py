@@ -71,18 +71,17 @@ LAYOUT = np.array([P_STIFFNESS, P_DAMPING, P_REST, P_ACTIVE_STIFFNESS, P_ACTIVE_
 @njit(cache=True, nogil=True)
 def _poly_point(Q, U, order, s, gx, ga, row):
     """Evaluate the step's series at s into gx[row] (q, u) and ga[row] (du/dt), by Horner."""
-    for i in range(3):
-        qv = Q[i, order]
-        uv = U[i, order]
-        av = order * U[i, order]
-        for k in range(order - 1, -1, -1):
-            qv = qv * s + Q[i, k]
-            uv = uv * s + U[i, k]
-            if k >= 1:
-                av = av * s + k * U[i, k]
-        gx[row, i] = qv
-        gx[row, 3 + i] = uv
-        ga[row, i] = av
+    # The nine evaluations side by side: each is a chain of dependent multiply-adds.
+    q0, q1, q2 = Q[0, order], Q[1, order], Q[2, order]
+    u0, u1, u2 = U[0, order], U[1, order], U[2, order]
+    a0, a1, a2 = order * U[0, order], order * U[1, order], order * U[2, order]
+    for k in range(order - 1, 0, -1):
+        q0, q1, q2 = q0 * s + Q[0, k], q1 * s + Q[1, k], q2 * s + Q[2, k]
+        u0, u1, u2 = u0 * s + U[0, k], u1 * s + U[1, k], u2 * s + U[2, k]
+        a0, a1, a2 = a0 * s + k * U[0, k], a1 * s + k * U[1, k], a2 * s + k * U[2, k]
+    gx[row, 0], gx[row, 1], gx[row, 2] = q0 * s + Q[0, 0], q1 * s + Q[1, 0], q2 * s + Q[2, 0]
+    gx[row, 3], gx[row, 4], gx[row, 5] = u0 * s + U[0, 0], u1 * s + U[1, 0], u2 * s + U[2, 0]
+    ga[row, 0], ga[row, 1], ga[row, 2] = a0, a1, a2
 
 
 @njit(cache=True, nogil=True)
@@ -153,7 +152,8 @@ def trajectory(x0, p, pieces, points, breaks, t_end, order, max_step, min_step, 
             else:
                 _poly_point(Q, U, order, s, gx, ga, m)
             m += 1
-        x[:] = x_new
+        for i in range(6):
+            x[i] = x_new[i]
         t = target
     return gt, gx, ga, m, outcome, steps, fallbacks
 

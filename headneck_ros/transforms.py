@@ -67,7 +67,10 @@ def inputs(pieces, t, left, order, out):
 
     ``left`` takes the limit from the left at a piece boundary (the end stage of an RK4 step).
     """
-    out[:, :order + 1] = 0.0
+    # Element by element: a slice would be a view, with its reference count (see taylor).
+    for c in range(out.shape[0]):
+        for k in range(order + 1):
+            out[c, k] = 0.0
     for i in range(pieces.shape[0]):
         start, end = pieces[i, 1], pieces[i, 2]
         if left:
