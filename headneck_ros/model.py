@@ -229,7 +229,9 @@ def head_kinematics(q, u, du, p):
     with u(a) = (sin a, cos a), u'(a) = (cos a, -sin a). Kinematic, without gravity.
     """
     out = np.empty((q.shape[0], 6))
-    _head_kinematics(q, u, du, p[P_NECK_LENGTH], p[P_HEAD_COM], p[P_AXIS_ANGLE], out)
+    trig = np.empty((q.shape[0], 4))
+    _trig(q, trig)
+    _head_kinematics(q, u, du, trig, p[P_NECK_LENGTH], p[P_HEAD_COM], p[P_AXIS_ANGLE], out)
     return dict(zip(KINEMATICS, out.T))
 
 
@@ -269,6 +271,9 @@ def _outputs(x, du, t, pieces, points, n_channels, channel, first, length, h, al
     n, n_pts = t.shape[0], points.shape[0]
     act = np.zeros(n)
     force = np.zeros((n, 2))
+    # sin and cos of xi and th = xi + psi, once for the three passes below.
+    trig = np.empty((n, 4))
+    _trig(q, trig)
     if n_pts > 0 or (pieces[:, 0] == channel).any():
         # The activation and the point forces at each instant: the order-0 transforms of the
         # inputs; head-frame forces turned to world axes as in generalized_loads.
@@ -276,8 +281,7 @@ def _outputs(x, du, t, pieces, points, n_channels, channel, first, length, h, al
         for i in range(n):
             inputs(pieces, t[i], False, 0, values)
             act[i] = values[channel, 0]
-            th = q[i, 0] + q[i, 1]
-            c_th, s_th = np.cos(th), np.sin(th)
+            s_th, c_th = trig[i, 2], trig[i, 3]
             for j in range(n_pts):
                 fx, fz = values[first + 3 * j, 0], values[first + 3 * j + 1, 0]
                 if points[j, 2] > 0.5:
@@ -285,16 +289,24 @@ def _outputs(x, du, t, pieces, points, n_channels, channel, first, length, h, al
                 force[i, 0] += fx
                 force[i, 1] += fz
     _joint_torques(q, u, act, *joint, effort)
-    _head_kinematics(q, u, du, length, h, alpha, kin)
-    _neck_loads(q, kin, force, effort, m_h, g, neck)
+    _head_kinematics(q, u, du, trig, length, h, alpha, kin)
+    _neck_loads(trig, kin, force, effort, m_h, g, neck)
 
 
 @njit(cache=True)
-def _neck_loads(q, kin, force, effort, m_h, g, out):
-    # DESIGN.md section 6 (see outputs): -R in head axes, and -tau_psi. Columns: NECK_LOADS.
+def _trig(q, out):
+    # Columns sin xi, cos xi, sin th, cos th of th = xi + psi.
     for i in range(q.shape[0]):
-        th = q[i, 0] + q[i, 1]
-        c_th, s_th = np.cos(th), np.sin(th)
+        xi, th = q[i, 0], q[i, 0] + q[i, 1]
+        out[i, 0], out[i, 1] = np.sin(xi), np.cos(xi)
+        out[i, 2], out[i, 3] = np.sin(th), np.cos(th)
+
+
+@njit(cache=True)
+def _neck_loads(trig, kin, force, effort, m_h, g, out):
+    # DESIGN.md section 6 (see outputs): -R in head axes, and -tau_psi. Columns: NECK_LOADS.
+    for i in range(trig.shape[0]):
+        s_th, c_th = trig[i, 2], trig[i, 3]
         rx = m_h * kin[i, 0] - force[i, 0]
         rz = m_h * (kin[i, 1] + g) - force[i, 1]
         out[i, 0] = -(rx * c_th - rz * s_th)
@@ -303,15 +315,14 @@ def _neck_loads(q, kin, force, effort, m_h, g, out):
 
 
 @njit(cache=True)
-def _head_kinematics(q, u, du, length, h, alpha, out):
-    # Components of u(a) and u'(a) written out; columns of out: KINEMATICS.
+def _head_kinematics(q, u, du, trig, length, h, alpha, out):
+    # Components of u(a) and u'(a) written out (trig: _trig of q); columns of out: KINEMATICS.
     n = q.shape[0]
     ex, ez = np.cos(alpha), np.sin(alpha)
     for i in range(n):
-        xi, th = q[i, 0], q[i, 0] + q[i, 1]
         dxi, dth = u[i, 0], u[i, 0] + u[i, 1]
         ddxi, ddth = du[i, 0], du[i, 0] + du[i, 1]
-        s_xi, c_xi, s_th, c_th = np.sin(xi), np.cos(xi), np.sin(th), np.cos(th)
+        s_xi, c_xi, s_th, c_th = trig[i, 0], trig[i, 1], trig[i, 2], trig[i, 3]
         out[i, 0] = du[i, 2] * ex + length * (ddxi * c_xi - dxi * dxi * s_xi) \
             + h * (ddth * c_th - dth * dth * s_th)
         out[i, 1] = du[i, 2] * ez - length * (ddxi * s_xi + dxi * dxi * c_xi) \
