@@ -143,6 +143,80 @@ def _live(F, row, n):
  _DM23, _EH0, _EL0, _EH1, _EL1) = range(WORK_ROWS)
 
 
+@njit(cache=True, inline='always')
+def _sums_below(k, U, W, stops0, stops1):
+    """
+    The sums of order k >= 1 of :func:`taylor` over the coefficients below k, in one pass.
+
+    sin/cos (DESIGN.md section 4) S_k = (1/k) sum_(j=1..k) j X_j C_(k-j),
+    C_k = -(1/k) sum_(j=1..k) j X_j S_(k-j) of xi, psi and th; the stops' E_k = (b/k)
+    sum_(j=1..k) j Q_j E_(k-j) of E = exp(b (q - c)) (section 6; the second exponential has the
+    rate -b), the sums only; the velocity products u0 u1, u1 u1, u0 u0. Each sum adds its terms
+    with j ascending. Inlined: constant flags give a copy of the loop without their branches.
+    """
+    ax = bx = ay = by = az = bz = 0.0
+    sh0 = sl0 = sh1 = sl1 = 0.0
+    w1 = U[0, 0] * U[1, k]
+    w2 = U[1, 0] * U[1, k]
+    w3 = U[0, 0] * U[0, k]
+    for j in range(1, k + 1):
+        i = k - j
+        # j Q_j = U_(j-1) (Q is the integral of U).
+        jx, jy = U[0, j - 1], U[1, j - 1]
+        jz = jx + jy
+        ax += jx * W[_C_XI, i]
+        bx += jx * W[_S_XI, i]
+        ay += jy * W[_C_PS, i]
+        by += jy * W[_S_PS, i]
+        az += jz * W[_C_TH, i]
+        bz += jz * W[_S_TH, i]
+        if stops0:
+            sh0 += jx * W[_EH0, i]
+            sl0 += jx * W[_EL0, i]
+        if stops1:
+            sh1 += jy * W[_EH1, i]
+            sl1 += jy * W[_EL1, i]
+        w1 += U[0, j] * U[1, i]
+        w2 += U[1, j] * U[1, i]
+        w3 += U[0, j] * U[0, i]
+    return ax, bx, ay, by, az, bz, sh0, sl0, sh1, sl1, w1, w2, w3
+
+
+@njit(cache=True, inline='always')
+def _sums_new(k, W, tilted, coupled):
+    """
+    The sums of order k of :func:`taylor` with the new coefficients, in one pass.
+
+    The velocity terms of c1..c3 (DESIGN.md section 2; e5 and e6 only for a tilted axis,
+    sin alpha != 0) and sum_(m=1..k) M_m A_(k-m) of M(q) q'' from the higher coefficients of M
+    (A_n the coefficients of du/dt; those of M12, M13 and M23 only when ``coupled``: not the
+    published variant). Inlined as :func:`_sums_below`.
+    """
+    e1 = W[_S_PS, 0] * W[_P1, k]
+    e2 = W[_S_PS, 0] * W[_W3, k]
+    e3 = W[_S_XI, 0] * W[_W3, k]
+    e4 = W[_S_TH, 0] * W[_W4, k]
+    e5 = W[_C_XI, 0] * W[_W3, k]
+    e6 = W[_C_TH, 0] * W[_W4, k]
+    m0 = m1 = m2 = 0.0
+    for j in range(1, k + 1):
+        i = k - j
+        e1 += W[_S_PS, j] * W[_P1, i]
+        e2 += W[_S_PS, j] * W[_W3, i]
+        e3 += W[_S_XI, j] * W[_W3, i]
+        e4 += W[_S_TH, j] * W[_W4, i]
+        if tilted:
+            e5 += W[_C_XI, j] * W[_W3, i]
+            e6 += W[_C_TH, j] * W[_W4, i]
+        a0, a1, a2 = W[_UA0, i + 1], W[_UA1, i + 1], W[_UA2, i + 1]
+        m0 += 2.0 * W[_DM12, j] * a0
+        if coupled:
+            m0 += W[_DM12, j] * a1 + W[_DM13, j] * a2
+            m1 += W[_DM12, j] * a0 + W[_DM23, j] * a2
+            m2 += W[_DM13, j] * a0 + W[_DM23, j] * a1
+    return e1, e2, e3, e4, e5, e6, m0, m1, m2
+
+
 @njit(cache=True)
 def taylor(x, t, left, order, p, pieces, points, Q, U, W, F):
     """
@@ -173,6 +247,8 @@ def taylor(x, t, left, order, p, pieces, points, Q, U, W, F):
     mlh = m_h * length * h
     mh = m_h * h
     ca, sa = math.cos(alpha), math.sin(alpha)
+    # sin alpha = 0 and a full M (the defaults) as a constant: no branch in _sums_new's loop.
+    plain = sa == 0.0 and not published
     inputs(pieces, t, left, order, F)
     for i in range(3):
         Q[i, 0] = x[i]
@@ -190,10 +266,12 @@ def taylor(x, t, left, order, p, pieces, points, Q, U, W, F):
         W[_TH, k] = Q[0, k] + Q[1, k]
         if k == 0:
             # sin, cos and the stops' exponentials of the series' first terms.
-            q0, q1, th0 = Q[0, 0], Q[1, 0], W[_TH, 0]
+            q0, q1 = Q[0, 0], Q[1, 0]
             W[_S_XI, 0], W[_C_XI, 0] = math.sin(q0), math.cos(q0)
             W[_S_PS, 0], W[_C_PS, 0] = math.sin(q1), math.cos(q1)
-            W[_S_TH, 0], W[_C_TH, 0] = math.sin(th0), math.cos(th0)
+            # sin and cos of th = xi + psi by the addition formulas (to rounding).
+            W[_S_TH, 0] = W[_S_XI, 0] * W[_C_PS, 0] + W[_C_XI, 0] * W[_S_PS, 0]
+            W[_C_TH, 0] = W[_C_XI, 0] * W[_C_PS, 0] - W[_S_XI, 0] * W[_S_PS, 0]
             if stops0:
                 W[_EH0, 0] = math.exp(b0 * (q0 - hi0))
                 W[_EL0, 0] = math.exp(b0 * (lo0 - q0))
@@ -204,35 +282,14 @@ def taylor(x, t, left, order, p, pieces, points, Q, U, W, F):
             w2 = U[1, 0] * U[1, 0]
             w3 = U[0, 0] * U[0, 0]
         else:
-            # The sums over the coefficients below k (DESIGN.md sections 4 and 6): sin/cos
-            # S_k = (1/k) sum_(j=1..k) j X_j C_(k-j), C_k = -(1/k) sum_(j=1..k) j X_j S_(k-j),
-            # E_k = (b/k) sum_(j=1..k) j Q_j E_(k-j) for E = exp(b (q - c)) (the second
-            # exponential has the rate -b), and the velocity products u_i u_j.
-            ax = bx = ay = by = az = bz = 0.0
-            sh0 = sl0 = sh1 = sl1 = 0.0
-            w1 = U[0, 0] * U[1, k]
-            w2 = U[1, 0] * U[1, k]
-            w3 = U[0, 0] * U[0, k]
-            for j in range(1, k + 1):
-                i = k - j
-                # j Q_j = U_(j-1) (Q is the integral of U).
-                jx, jy = U[0, j - 1], U[1, j - 1]
-                jz = jx + jy
-                ax += jx * W[_C_XI, i]
-                bx += jx * W[_S_XI, i]
-                ay += jy * W[_C_PS, i]
-                by += jy * W[_S_PS, i]
-                az += jz * W[_C_TH, i]
-                bz += jz * W[_S_TH, i]
-                if stops0:
-                    sh0 += jx * W[_EH0, i]
-                    sl0 += jx * W[_EL0, i]
-                if stops1:
-                    sh1 += jy * W[_EH1, i]
-                    sl1 += jy * W[_EL1, i]
-                w1 += U[0, j] * U[1, i]
-                w2 += U[1, j] * U[1, i]
-                w3 += U[0, j] * U[0, i]
+            # The sums over the coefficients below k (sin/cos, stops, velocity products); both
+            # stops on (the usual case) as a constant: its copy of the loop has no branch.
+            if stops0 and stops1:
+                ax, bx, ay, by, az, bz, sh0, sl0, sh1, sl1, w1, w2, w3 = _sums_below(
+                    k, U, W, True, True)
+            else:
+                ax, bx, ay, by, az, bz, sh0, sl0, sh1, sl1, w1, w2, w3 = _sums_below(
+                    k, U, W, stops0, stops1)
             inv = 1.0 / k
             W[_S_XI, k], W[_C_XI, k] = ax * inv, -bx * inv
             W[_S_PS, k], W[_C_PS, k] = ay * inv, -by * inv
@@ -266,12 +323,13 @@ def taylor(x, t, left, order, p, pieces, points, Q, U, W, F):
             i23 = m12 * m13 - m11 * m23
             i33 = m11 * m22 - m12 * m12
             det = m11 * i11 + m12 * i12 + m13 * i13
-            i11 /= det
-            i12 /= det
-            i13 /= det
-            i22 /= det
-            i23 /= det
-            i33 /= det
+            inv_det = 1.0 / det
+            i11 *= inv_det
+            i12 *= inv_det
+            i13 *= inv_det
+            i22 *= inv_det
+            i23 *= inv_det
+            i33 *= inv_det
         else:
             W[_DM12, k] = mlh * W[_C_PS, k]
             if not published:
@@ -280,28 +338,10 @@ def taylor(x, t, left, order, p, pieces, points, Q, U, W, F):
         # The sums with the new coefficients: the velocity terms c1..c3 (DESIGN.md section 2)
         # and sum_(m=1..k) M_m A_(k-m) of M(q) q'' from the higher coefficients of M (A_n the
         # coefficients of du/dt).
-        e1 = W[_S_PS, 0] * W[_P1, k]
-        e2 = W[_S_PS, 0] * W[_W3, k]
-        e3 = W[_S_XI, 0] * W[_W3, k]
-        e4 = W[_S_TH, 0] * W[_W4, k]
-        e5 = W[_C_XI, 0] * W[_W3, k]
-        e6 = W[_C_TH, 0] * W[_W4, k]
-        m0 = m1 = m2 = 0.0
-        for j in range(1, k + 1):
-            i = k - j
-            e1 += W[_S_PS, j] * W[_P1, i]
-            e2 += W[_S_PS, j] * W[_W3, i]
-            e3 += W[_S_XI, j] * W[_W3, i]
-            e4 += W[_S_TH, j] * W[_W4, i]
-            if sa != 0.0:
-                e5 += W[_C_XI, j] * W[_W3, i]
-                e6 += W[_C_TH, j] * W[_W4, i]
-            a0, a1, a2 = W[_UA0, i + 1], W[_UA1, i + 1], W[_UA2, i + 1]
-            m0 += 2.0 * W[_DM12, j] * a0
-            if not published:
-                m0 += W[_DM12, j] * a1 + W[_DM13, j] * a2
-                m1 += W[_DM12, j] * a0 + W[_DM23, j] * a2
-                m2 += W[_DM13, j] * a0 + W[_DM23, j] * a1
+        if plain:
+            e1, e2, e3, e4, e5, e6, m0, m1, m2 = _sums_new(k, W, False, True)
+        else:
+            e1, e2, e3, e4, e5, e6, m0, m1, m2 = _sums_new(k, W, sa != 0.0, not published)
         c1 = -mlh * e1
         c2 = mlh * e2
         # sin(x + alpha) = sin x cos alpha + cos x sin alpha, coefficient-wise.
