@@ -98,6 +98,54 @@ def _grow(a, need):
 
 
 @njit(cache=True, nogil=True)
+def _advance(x, t, bi, steps, fallbacks, m, p, pieces, points, breaks, t_end, order, safety,
+             max_step, min_step, rk4_step, max_steps, per_step, Q, U, W, F, x_new, d1, gt, gx,
+             ga):
+    """
+    Step and sample from (t, x) until t_end, a failure, or the buffers are full.
+
+    Returns (t, bi, steps, fallbacks, m, outcome, done); ``done`` False: grow the buffers and
+    call again. The buffers are arguments that are never reassigned here: an array variable
+    reassigned inside the loop would have its reference count updated (atomically) at every
+    step.
+    """
+    outcome = SUCCESS
+    while t < t_end:
+        if steps + fallbacks >= max_steps:
+            return t, bi, steps, fallbacks, m, STEP_LIMIT, True
+        if m + per_step + 1 > gt.shape[0]:
+            return t, bi, steps, fallbacks, m, outcome, False
+        target, bi = rk4.step_end(t, t_end, breaks, bi, max_step)
+        h, target, use_rk4, ok, _, d0 = dtm.step(x, t, target, order, safety, p, pieces, points,
+                                                 min_step, rk4_step, Q, U, W, F, x_new, d1)
+        if use_rk4:
+            fallbacks += 1
+        else:
+            steps += 1
+        if not ok:
+            return t, bi, steps, fallbacks, m, NON_FINITE, True
+        last = target >= t_end
+        at_break = bi < breaks.shape[0] and breaks[bi] == target
+        for j in range(per_step + 1):
+            if j == per_step:
+                if not (last or at_break):
+                    break
+                s = h if last else h - JUMP_OFFSET
+            else:
+                s = h * j / per_step
+            gt[m, 0] = t_end if (j == per_step and last) else t + s
+            if use_rk4:
+                rk4.hermite_out(x, d0, x_new, d1, h, s, gx, ga, m)
+            else:
+                _poly_point(Q, U, order, s, gx, ga, m)
+            m += 1
+        for i in range(6):
+            x[i] = x_new[i]
+        t = target
+    return t, bi, steps, fallbacks, m, outcome, True
+
+
+@njit(cache=True, nogil=True)
 def trajectory(x0, p, pieces, points, breaks, t_end, order, max_step, min_step, rk4_step,
                max_steps, per_step, gt, gx, ga):
     """
@@ -119,43 +167,15 @@ def trajectory(x0, p, pieces, points, breaks, t_end, order, max_step, min_step, 
     bi = 0
     steps = fallbacks = 0
     m = 0
-    outcome = SUCCESS
-    while t < t_end:
-        if steps + fallbacks >= max_steps:
-            outcome = STEP_LIMIT
-            break
-        target, bi = rk4.step_end(t, t_end, breaks, bi, max_step)
-        h, target, use_rk4, ok, _, d0 = dtm.step(x, t, target, order, safety, p, pieces, points,
-                                                 min_step, rk4_step, Q, U, W, F, x_new, d1)
-        if use_rk4:
-            fallbacks += 1
-        else:
-            steps += 1
-        if not ok:
-            outcome = NON_FINITE
-            break
-        last = target >= t_end
-        at_break = bi < breaks.shape[0] and breaks[bi] == target
+    while True:
+        t, bi, steps, fallbacks, m, outcome, done = _advance(
+            x, t, bi, steps, fallbacks, m, p, pieces, points, breaks, t_end, order, safety,
+            max_step, min_step, rk4_step, max_steps, per_step, Q, U, W, F, x_new, d1, gt, gx,
+            ga)
+        if done:
+            return gt, gx, ga, m, outcome, steps, fallbacks
         need = m + per_step + 1
-        if need > gt.shape[0]:
-            gt, gx, ga = _grow(gt, need), _grow(gx, need), _grow(ga, need)
-        for j in range(per_step + 1):
-            if j == per_step:
-                if not (last or at_break):
-                    break
-                s = h if last else h - JUMP_OFFSET
-            else:
-                s = h * j / per_step
-            gt[m, 0] = t_end if (j == per_step and last) else t + s
-            if use_rk4:
-                rk4.hermite_out(x, d0, x_new, d1, h, s, gx, ga, m)
-            else:
-                _poly_point(Q, U, order, s, gx, ga, m)
-            m += 1
-        for i in range(6):
-            x[i] = x_new[i]
-        t = target
-    return gt, gx, ga, m, outcome, steps, fallbacks
+        gt, gx, ga = _grow(gt, need), _grow(gx, need), _grow(ga, need)
 
 
 @njit(cache=True, nogil=True)
