@@ -136,6 +136,10 @@ def _advance(x, t, bi, steps, fallbacks, m, p, pieces, points, breaks, t_end, or
             gt[m, 0] = t_end if (j == per_step and last) else t + s
             if use_rk4:
                 rk4.hermite_out(x, d0, x_new, d1, h, s, gx, ga, m)
+            elif j == 0:
+                # The step's start: the series' first coefficients (Horner at 0, exactly).
+                for i in range(3):
+                    gx[m, i], gx[m, 3 + i], ga[m, i] = Q[i, 0], U[i, 0], U[i, 1]
             else:
                 _poly_point(Q, U, order, s, gx, ga, m)
             m += 1
