@@ -56,7 +56,7 @@ CONSTS = np.array([metrics.G0, metrics.BRIC_CRITICAL_WY, metrics.NIJ_TENSION,
                    metrics.HIC15_WINDOW, metrics.HIC36_WINDOW, metrics.A3MS_DURATION])
 """The metric constants, indexed by the C_* numbers, from headneck_ros.metrics."""
 
-_NEWTON = 40  # at most, locating a DAMAGE extremum (d is flat there; about 5 are used)
+_NEWTON = 40  # iterations at most locating a DAMAGE extremum (about 5 are used)
 _WINDOW_SLACK = 1e-9  # as headneck_ros.metrics.acceleration: a window of exactly W counts
 
 
@@ -254,9 +254,10 @@ def hic(t, a, big_f, n, window, floor=0.0):
 
     ``big_f`` is :func:`cumulative_integral` of a. The pairs of a start sample are visited
     only if its bound W max(a over the window)^2.5 (a sliding maximum) reaches the best so far,
-    the start of the largest bound first; windows of exactly W (t2 = t1 + W) are included. The best pair is
-    refined with its ends free in the neighbouring segments (:func:`_refine_pair`). ``floor``
-    is a value known to be reached (HIC15 for HIC36: its windows are among HIC36's).
+    the start of the largest bound first; windows of exactly W (t2 = t1 + W) are included.
+    The best pair is refined with its ends free in the neighbouring segments
+    (:func:`_refine_pair`). ``floor`` is a value known to be reached (HIC15 for HIC36: its
+    windows are among HIC36's).
     """
     if n < 2:
         return floor

@@ -146,7 +146,7 @@ def _live(F, row, n):
 @njit(cache=True, inline='always')
 def _sums_below(k, U, W, stops0, stops1):
     """
-    The sums of order k >= 1 of :func:`taylor` over the coefficients below k, in one pass.
+    Return the sums of order k >= 1 of :func:`taylor` over the coefficients below k, one pass.
 
     sin/cos (DESIGN.md section 4) S_k = (1/k) sum_(j=1..k) j X_j C_(k-j),
     C_k = -(1/k) sum_(j=1..k) j X_j S_(k-j) of xi, psi and th; the stops' E_k = (b/k)
@@ -185,7 +185,7 @@ def _sums_below(k, U, W, stops0, stops1):
 @njit(cache=True, inline='always')
 def _sums_new(k, W, tilted, coupled):
     """
-    The sums of order k of :func:`taylor` with the new coefficients, in one pass.
+    Return the sums of order k of :func:`taylor` with the new coefficients, in one pass.
 
     The velocity terms of c1..c3 (DESIGN.md section 2; e5 and e6 only for a tilted axis,
     sin alpha != 0) and sum_(m=1..k) M_m A_(k-m) of M(q) q'' from the higher coefficients of M
