@@ -43,7 +43,7 @@ import argparse
 import os
 import time
 
-from headneck_ros import params, run_metrics, solvers, sweep_engine, sweep_spec
+from headneck_ros import params, run_metrics, solvers, sweep_batch, sweep_engine, sweep_spec
 from headneck_ros.transforms import (P_AXIS_ANGLE, P_DAMPING, P_GRAVITY, P_HEAD_COM,
                                      P_HEAD_INERTIA, P_HEAD_MASS, P_NECK_INERTIA, P_NECK_LENGTH,
                                      P_NECK_MASS, P_REST, P_ROM_MAX, P_ROM_MIN, P_ROM_MOMENT,
@@ -175,10 +175,10 @@ def heyoka_ensemble(ta, grid, x0, pars):
 def _batch(n, seed, tol):
     spec = sweep_spec.parse(DIST)
     run = params.from_flat({'solver.tolerance': tol})
-    case = sweep_engine.reference_case(spec.fixed, run)
+    case = sweep_batch.reference_case(spec.fixed, run)
     columns = sweep_spec.draw(spec, n, seed)
     varied = {d.key.text: columns[d.key.text] for d in spec.varied}
-    return spec, case, columns, sweep_engine.build_batch(varied, n, case)
+    return spec, case, columns, sweep_batch.build_batch(varied, n, case)
 
 
 def metric_errors(frame, spec, rows):
@@ -188,7 +188,7 @@ def metric_errors(frame, spec, rows):
     for i in range(rows):
         row = {key: frame[key][i].item() if hasattr(frame[key][i], 'item') else frame[key][i]
                for key in spec.keys}
-        case = sweep_engine.reference_case(row, tight)
+        case = sweep_batch.reference_case(row, tight)
         ref = run_metrics.dense_metrics(case.run, case.loads(), T_END).values
         for key in worst:
             scale = max(abs(ref[key]), 1e-12)
@@ -227,7 +227,7 @@ def main(argv=None):
         for i in range(5):
             row = {key: columns[key][i].item() if hasattr(columns[key][i], 'item')
                    else columns[key][i] for key in spec.keys}
-            ref_case = sweep_engine.reference_case(row, run)
+            ref_case = sweep_batch.reference_case(row, run)
             ref = solvers.solve(ref_case.run, ref_case.loads(), times=grid).x
             worst_state = max(worst_state, float(np.max(np.abs(states[i] - ref))))
         print(f'heyoka ensemble vs DTM (solvers.solve, tol {args.tol:g}), 5 rows at '

@@ -40,7 +40,7 @@ from dataclasses import dataclass
 import math
 import warnings
 
-from headneck_ros import sweep_engine, sweep_spec
+from headneck_ros import sweep_batch, sweep_engine, sweep_spec
 from headneck_ros.errors import HeadneckError
 from headneck_ros.run_metrics import METRIC_KEYS, UNITS
 import numpy as np
@@ -144,8 +144,8 @@ def _failure_message(spec, runs, failed, run_params, blocks):
     invalid = runs.index[runs['outcome'] == 'invalid']
     if len(invalid):
         values = {key: runs[key].to_numpy() for key in spec.keys}
-        case = sweep_engine.reference_case(spec.fixed, run_params, sweep_spec.default_impact())
-        reason = sweep_engine.invalid_reason(values, int(invalid[0]), case)
+        case = sweep_batch.reference_case(spec.fixed, run_params, sweep_spec.default_impact())
+        reason = sweep_batch.invalid_reason(values, int(invalid[0]), case)
         text += f'; the first invalid (run {int(invalid[0])}): {reason}'
     return (text + '. Sobol indices need every run of a base sample: narrow the '
             'distribution (or raise solver.max_steps), or drop those base samples with '

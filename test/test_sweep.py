@@ -24,8 +24,8 @@ and worker included (test_dask_cluster.py).
 import argparse
 import math
 
-from headneck_ros import loads, model, params, run_keys, sweep_engine, sweep_kernel
-from headneck_ros import sweep_spec
+from headneck_ros import dtm, loads, model, params, run_keys, sweep_batch, sweep_engine
+from headneck_ros import sweep_kernel, sweep_spec
 from headneck_ros.commands import sweep as sweep_command
 from headneck_ros.errors import HeadneckError
 from headneck_ros.run_metrics import dense_metrics, METRIC_KEYS
@@ -151,9 +151,9 @@ def test_batch_rows_equal_the_per_run_path():
     n = 40
     columns = sweep_spec.draw(spec, n, seed=3)
     base = params.RunParams()
-    case = sweep_engine.reference_case(spec.fixed, base)
+    case = sweep_batch.reference_case(spec.fixed, base)
     varied = {d.key.text: columns[d.key.text] for d in spec.varied}
-    batch = sweep_engine.build_batch(varied, n, case)
+    batch = sweep_batch.build_batch(varied, n, case)
     invalid = 0
     for i in range(n):
         row = {key: columns[key][i].item() if hasattr(columns[key][i], 'item')
@@ -178,7 +178,7 @@ def test_batch_rows_equal_the_per_run_path():
         np.testing.assert_allclose(batch.points[i], compiled.points, rtol=1e-15)
         np.testing.assert_allclose(np.unique(batch.breaks[i, :batch.n_breaks[i]]),
                                    compiled.breaks, rtol=1e-15)
-        assert batch.order[i] == sweep_engine.dtm.order_for(ref.run.solver.tolerance)
+        assert batch.order[i] == dtm.order_for(ref.run.solver.tolerance)
     assert 0 < invalid < n
 
 
@@ -196,7 +196,7 @@ def test_kernel_metrics_equal_the_reference_per_sample():
     tight = params.from_flat({'solver.tolerance': 1e-12})
     for i in range(len(frame)):
         row = {key: float(frame[key][i]) for key in tree['parameters']}
-        case = sweep_engine.reference_case(row, tight)
+        case = sweep_batch.reference_case(row, tight)
         ref = dense_metrics(case.run, case.loads(), sweep_engine.T_END).values
         for key in METRIC_KEYS:
             assert frame[key][i] == pytest.approx(ref[key], rel=1e-3, abs=1e-9), (i, key)

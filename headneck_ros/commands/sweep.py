@@ -17,7 +17,7 @@
 import sys
 import time
 
-from headneck_ros import sweep_engine as sweep, sweep_spec
+from headneck_ros import sweep_batch, sweep_engine as sweep, sweep_spec
 from headneck_ros.errors import HeadneckError
 
 
@@ -85,8 +85,8 @@ def main(args):
     invalid = frame.index[frame['outcome'] == 'invalid']
     if len(invalid):
         values = {key: frame[key].to_numpy() for key in spec.keys}
-        case = sweep.reference_case(spec.fixed, run_params, sweep_spec.default_impact())
-        reason = sweep.invalid_reason(values, int(invalid[0]), case)
+        case = sweep_batch.reference_case(spec.fixed, run_params, sweep_spec.default_impact())
+        reason = sweep_batch.invalid_reason(values, int(invalid[0]), case)
         print(f'headneck sweep: warning: {len(invalid)} invalid rows, the first (sample '
               f'{int(invalid[0])}): {reason}', file=sys.stderr)
     return 0
