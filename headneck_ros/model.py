@@ -33,7 +33,8 @@ publishes.
 import functools
 
 from headneck_ros import loads as loads_mod
-from headneck_ros.transforms import (inputs, P_ACTIVE_DAMPING, P_ACTIVE_STIFFNESS,
+from headneck_ros.load_transforms import inputs
+from headneck_ros.transforms import (P_ACTIVE_DAMPING, P_ACTIVE_STIFFNESS,
                                      P_AXIS_ANGLE, P_DAMPING, P_GRAVITY, P_HEAD_COM,
                                      P_HEAD_INERTIA, P_HEAD_MASS, P_NECK_INERTIA, P_NECK_LENGTH,
                                      P_NECK_MASS, P_PUBLISHED, P_REST, P_ROM_MAX, P_ROM_MIN,

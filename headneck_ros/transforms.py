@@ -22,7 +22,8 @@ M(q) du/dt = F(t) + J(q)^T f(t) + tau_joint - c(q, u) - G(q).
 section 4): products by Cauchy convolution, sin/cos of a series by the coupled recurrences
 S_k = (1/k) sum_j j U_j C_(k-j), C_k = -(1/k) sum_j j U_j S_(k-j), and M(q) q'' = rhs solved
 for the newest coefficient with M(q(t_n)) inverted once. The loads enter as their own exact
-transforms (:func:`inputs`). With order 1 it is the right-hand side RK4 integrates.
+transforms (:func:`headneck_ros.load_transforms.inputs`). With order 1 it is the right-hand
+side RK4 integrates.
 
 The kernel parameter vector ``p`` (built by :func:`headneck_ros.model.kernel_parameters`) is
 indexed by the ``P_*`` constants below, everywhere: they are its one layout.
@@ -30,6 +31,7 @@ indexed by the ``P_*`` constants below, everywhere: they are its one layout.
 
 import math
 
+from headneck_ros.load_transforms import inputs
 from numba import njit
 
 # Layout of the kernel parameter vector p. The constants live beside the kernels that read them:
@@ -58,49 +60,6 @@ P_SIZE = 31
 
 WORK_ROWS = 20
 """Rows of the work array W of :func:`taylor` before the 2 rows of each load point."""
-
-
-@njit(cache=True)
-def inputs(pieces, t, left, order, out):
-    """
-    Fill out[c, k] with the transforms of every input channel about t (loads.py pieces).
-
-    ``left`` takes the limit from the left at a piece boundary (the end stage of an RK4 step).
-    """
-    # Element by element: a slice would be a view, with its reference count (see taylor).
-    for c in range(out.shape[0]):
-        for k in range(order + 1):
-            out[c, k] = 0.0
-    for i in range(pieces.shape[0]):
-        start, end = pieces[i, 1], pieces[i, 2]
-        if left:
-            active = start < t <= end
-        else:
-            active = start <= t < end
-        if not active:
-            continue
-        ch = int(pieces[i, 0])
-        s = t - start
-        c0, c1, c2, c3 = pieces[i, 4], pieces[i, 5], pieces[i, 6], pieces[i, 7]
-        if pieces[i, 3] == 0.0:
-            # Taylor shift of c0 + c1 s + c2 s^2 + c3 s^3.
-            out[ch, 0] += c0 + s * (c1 + s * (c2 + s * c3))
-            if order >= 1:
-                out[ch, 1] += c1 + s * (2.0 * c2 + 3.0 * s * c3)
-            if order >= 2:
-                out[ch, 2] += c2 + 3.0 * s * c3
-            if order >= 3:
-                out[ch, 3] += c3
-        else:
-            # d^k/dt^k sin(w s + phi) = w^k sin(w s + phi + k pi/2).
-            arg = c1 * s + c2
-            sn, cs = math.sin(arg), math.cos(arg)
-            fac = c0
-            for k in range(order + 1):
-                m = k % 4
-                val = sn if m == 0 else cs if m == 1 else -sn if m == 2 else -cs
-                out[ch, k] += fac * val
-                fac *= c1 / (k + 1)
 
 
 @njit(cache=True, inline='always')

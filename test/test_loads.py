@@ -23,7 +23,7 @@ polynomial they give must equal the load itself near the expansion point.
 
 import math
 
-from headneck_ros import loads, transforms
+from headneck_ros import load_transforms, loads
 from headneck_ros.errors import LoadError
 import numpy as np
 import pytest
@@ -125,7 +125,7 @@ def test_transforms_are_exact(load):
     order = 25
     out = np.zeros((compiled.n_channels, order + 1))
     t0 = 0.004
-    transforms.inputs(compiled.pieces, t0, False, order, out)
+    load_transforms.inputs(compiled.pieces, t0, False, order, out)
     s = np.linspace(0.0, 0.004, 9)
     for channel in range(compiled.n_channels):
         series = np.polyval(out[channel, ::-1], s)
@@ -138,9 +138,9 @@ def test_left_limit_at_piece_end():
     compiled = loads.compile_loads([loads.Impact(shape='rectangle', force=(7.0, 0.0))], 0.06)
     out = np.zeros((compiled.n_channels, 2))
     end = compiled.breaks[-1]  # 0.05 + 0.01 in floating point
-    transforms.inputs(compiled.pieces, end, True, 1, out)
+    load_transforms.inputs(compiled.pieces, end, True, 1, out)
     assert out[loads.FIRST_POINT, 0] == 7.0
-    transforms.inputs(compiled.pieces, end, False, 1, out)
+    load_transforms.inputs(compiled.pieces, end, False, 1, out)
     assert out[loads.FIRST_POINT, 0] == 0.0
 
 
