@@ -1,0 +1,363 @@
+# Copyright 2026 headneck_ros developers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Compiled HIC and a3ms of the sweep kernel: the acceleration metrics of headneck_ros.metrics.
+
+Read to higher order from the few samples of a run's DTM steps, as
+:mod:`headneck_ros.sweep_metrics` explains: HIC integrates |a| by piecewise quadratics (the mean
+of the two parabolas through each interval's neighbours, fourth order) and refines the best pair
+of samples with the closed forms of :func:`headneck_ros.metrics.hic`; a3ms measures {|a| >= A} with the level crossings read by
+parabolas. Samples closer than ``sweep_metrics.JUMP_GAP`` are the two sides of a load jump.
+``JUMP_GAP`` is defined once, in sweep_metrics; numba freezes it into this file's cache too, so
+after changing it delete ``headneck_ros/__pycache__/*.nb[ic]``.
+"""
+
+import math
+
+from headneck_ros.sweep_metrics import JUMP_GAP
+from numba import njit
+import numpy as np
+
+_WINDOW_SLACK = 1e-9  # as headneck_ros.metrics.acceleration: a window of exactly W counts
+
+
+@njit(cache=True, nogil=True)
+def cumulative_integral(t, a, n, out):
+    """
+    Write F_i = int_t0^ti a dt into out[:n], each interval by piecewise quadratics.
+
+    An interval's integral is the mean of those of the parabolas through it and its left and
+    its right neighbour (either alone where the other is missing or across a jump, the
+    trapezoid where both are): fourth order on a smooth stretch.
+    """
+    out[0] = 0.0
+    for i in range(n - 1):
+        h = t[i + 1] - t[i]
+        total = 0.0
+        count = 0
+        if h > JUMP_GAP:
+            if i > 0 and t[i] - t[i - 1] > JUMP_GAP:
+                h0, h1 = t[i] - t[i - 1], h
+                y0, y1, y2 = a[i - 1], a[i], a[i + 1]
+                total += h1 / (6.0 * h0 * (h0 + h1)) * (
+                    3.0 * h0 * h0 * (y1 + y2) + 4.0 * h0 * h1 * y1 + 2.0 * h0 * h1 * y2
+                    - h1 * h1 * (y0 - y1))
+                count += 1
+            if i + 2 < n and t[i + 2] - t[i + 1] > JUMP_GAP:
+                h0, h1 = h, t[i + 2] - t[i + 1]
+                y0, y1, y2 = a[i], a[i + 1], a[i + 2]
+                total += h0 / (6.0 * h1 * (h0 + h1)) * (
+                    h0 * h0 * (y1 - y2) + 2.0 * h0 * h1 * y0 + 4.0 * h0 * h1 * y1
+                    + 3.0 * h1 * h1 * (y0 + y1))
+                count += 1
+        if count == 0:
+            out[i + 1] = out[i] + 0.5 * h * (a[i] + a[i + 1])
+        else:
+            out[i + 1] = out[i] + total / count
+
+
+@njit(cache=True, nogil=True)
+def _hic_value(d, integral):
+    """Return d (I/d)^2.5 (0 where I or d is not positive)."""
+    if not (integral > 0.0 and d > 0.0):
+        return 0.0
+    m = integral / d
+    return d * m * m * math.sqrt(m)
+
+
+@njit(cache=True, nogil=True)
+def _roots(qa, qb, qc):
+    """Both real roots of qa x^2 + qb x + qc (NaN where none), the stable form of metrics."""
+    disc = qb * qb - 4.0 * qa * qc
+    if not disc >= 0.0:
+        return math.nan, math.nan
+    q = -0.5 * (qb + (1.0 if qb >= 0.0 else -1.0) * math.sqrt(disc))
+    r1 = q / qa if qa != 0.0 else math.nan
+    r2 = qc / q if q != 0.0 else math.nan
+    return r1, r2
+
+
+@njit(cache=True, nogil=True)
+def _f_at(t, a, big_f, n, time, seg):
+    """F at ``time`` inside segment seg (a linear there), from the sample's F."""
+    x = time - t[seg]
+    slope = (a[seg + 1] - a[seg]) / (t[seg + 1] - t[seg])
+    return big_f[seg] + a[seg] * x + 0.5 * slope * x * x
+
+
+@njit(cache=True, nogil=True)
+def _refine_pair(t, a, big_f, n, limit, p, q, best):
+    """
+    Best HIC with t1 in segment p and t2 in segment q (p <= q), ends free (metrics.hic).
+
+    The closed forms of headneck_ros.metrics.acceleration: one end on a sample and the other
+    at a(t_end) d = 0.6 I, both inside at a(t1) = a(t2) = 0.6 I / d, and d = W with
+    a(t1) = a(t1 + W).
+    """
+    hp, hq = t[p + 1] - t[p], t[q + 1] - t[q]
+    if hp <= JUMP_GAP or hq <= JUMP_GAP:
+        return best
+    sp, sq = (a[p + 1] - a[p]) / hp, (a[q + 1] - a[q]) / hq
+    ap, aq = a[p], a[q]
+    for i in (p, p + 1):
+        # t1 = t_i, t2 = t_q + x: a(t2) d = 0.6 I.
+        d0, i0 = t[q] - t[i], big_f[q] - big_f[i]
+        r1, r2 = _roots(0.7 * sq, 0.4 * aq + sq * d0, aq * d0 - 0.6 * i0)
+        for x in (r1, r2):
+            d = d0 + x
+            if x > 0.0 and x < hq and d > 0.0 and d <= limit:
+                best = max(best, _hic_value(d, i0 + aq * x + 0.5 * sq * x * x))
+    for j in (q, q + 1):
+        # t1 = t_p + x, t2 = t_j: a(t1) d = 0.6 I.
+        d1, i1 = t[j] - t[p], big_f[j] - big_f[p]
+        r1, r2 = _roots(-0.7 * sp, -0.4 * ap + sp * d1, ap * d1 - 0.6 * i1)
+        for x in (r1, r2):
+            d = d1 - x
+            if x > 0.0 and x < hp and d > 0.0 and d <= limit:
+                best = max(best, _hic_value(d, i1 - ap * x - 0.5 * sp * x * x))
+    spq = sp * sq
+    if q > p and spq != 0.0:
+        dt, df = t[q] - t[p], big_f[q] - big_f[p]
+        r1, r2 = _roots(0.7 * (sp - sq), dt * spq - aq * sp + ap * sq,
+                        0.3 * aq * aq * sp - 0.3 * ap * ap * sq - 0.6 * df * spq)
+        for m in (r1, r2):
+            x1, x2 = (m - ap) / sp, (m - aq) / sq
+            d = dt + x2 - x1
+            if x1 > 0.0 and x1 < hp and x2 > 0.0 and x2 < hq and d > 0.0 and d <= limit:
+                integral = df + aq * x2 + 0.5 * sq * x2 * x2 - ap * x1 - 0.5 * sp * x1 * x1
+                best = max(best, _hic_value(d, integral))
+    return best
+
+
+@njit(cache=True, nogil=True)
+def _segment_of(t, n, time, start):
+    """Return the segment s (t_s <= time < t_s+1) searching up from ``start``."""
+    s = start
+    while s < n - 2 and t[s + 1] <= time:
+        s += 1
+    return s
+
+
+@njit(cache=True, nogil=True)
+def _hic_start(t, a, big_f, n, i, limit, window, best, bi, bj):
+    """
+    Best (HIC, i, j) of the pairs starting at sample i against (best, bi, bj) (:func:`hic`).
+
+    A pair can beat ``best`` only if I^5 > best^2 d^3 (HIC^2 = I^5 / d^3): tested by
+    products, with a margin far above their rounding, before the value itself.
+    """
+    ti, fi = t[i], big_f[i]
+    beat = best * best * (1.0 - 1e-9)
+    j = i + 1
+    while j < n and t[j] - ti <= limit:
+        d, integral = t[j] - ti, big_f[j] - fi
+        if integral > 0.0 and d > 0.0:
+            i2 = integral * integral
+            if i2 * i2 * integral > beat * (d * d * d):
+                v = _hic_value(d, integral)
+                if v > best:
+                    best, bi, bj = v, i, j
+                    beat = best * best * (1.0 - 1e-9)
+        j += 1
+    if j < n:
+        # The window of exactly W from t_i, ending inside segment j - 1.
+        end = ti + window
+        if end < t[n - 1]:
+            s = _segment_of(t, n, end, max(j - 1, i))
+            v = _hic_value(window, _f_at(t, a, big_f, n, end, s) - fi)
+            if v > best:
+                best, bi, bj = v, i, s
+    return best, bi, bj
+
+
+@njit(cache=True, nogil=True)
+def hic(t, a, big_f, n, window, floor=0.0):
+    """
+    HIC of |a| (g) on t[:n] with window <= ``window``: pairs of samples, then refinement.
+
+    ``big_f`` is :func:`cumulative_integral` of a. The pairs of a start sample are visited
+    only if its bound W max(a over the window)^2.5 (a sliding maximum) reaches the best so far,
+    the start of the largest bound first; windows of exactly W (t2 = t1 + W) are included.
+    The best pair is refined with its ends free in the neighbouring segments
+    (:func:`_refine_pair`). ``floor`` is a value known to be reached (HIC15 for HIC36: its
+    windows are among HIC36's).
+    """
+    if n < 2:
+        return floor
+    limit = window * (1.0 + _WINDOW_SLACK)
+    bound = np.empty(n)
+    # Sliding maximum of a over samples i .. J(i), J(i) the first sample past t_i + W (a bound
+    # of a over the window: the interpolation is linear), by a monotone deque.
+    dq = np.empty(n, dtype=np.int64)
+    head = tail = 0
+    j = -1
+    for i in range(n):
+        while j < n - 1 and (j < i or t[j] - t[i] <= limit):
+            j += 1
+            while tail > head and a[dq[tail - 1]] <= a[j]:
+                tail -= 1
+            dq[tail] = j
+            tail += 1
+        while dq[head] < i:
+            head += 1
+        m = a[dq[head]]
+        bound[i] = min(limit, t[n - 1] - t[i]) * m * m * math.sqrt(m)
+    # The start of the largest bound first (it sets a high best at once), then every other
+    # start whose bound reaches the best so far, in sample order: no sort.
+    top = 0
+    for i in range(1, n):
+        if bound[i] > bound[top]:
+            top = i
+    best, bi, bj = floor, -1, -1
+    for r in range(-1, n):
+        i = top if r < 0 else r
+        if (r >= 0 and i == top) or bound[i] < best * (1.0 - 1e-9) or bound[i] == 0.0:
+            continue
+        best, bi, bj = _hic_start(t, a, big_f, n, i, limit, window, best, bi, bj)
+    if bi < 0:
+        return best
+    for p in range(max(bi - 2, 0), min(bi + 2, n - 1)):
+        for q in range(max(bj - 2, p), min(bj + 2, n - 1)):
+            best = _refine_pair(t, a, big_f, n, limit, p, q, best)
+    return best
+
+
+@njit(cache=True, nogil=True)
+def _measure_above(t, a, n, level):
+    """Return the measure of {t: a(t) >= level} of the piecewise-linear a (exact)."""
+    total = 0.0
+    for i in range(n - 1):
+        lo, hi = min(a[i], a[i + 1]), max(a[i], a[i + 1])
+        h = t[i + 1] - t[i]
+        if level <= lo:
+            total += h
+        elif level < hi:
+            total += h * (hi - level) / (hi - lo)
+    return total
+
+
+@njit(cache=True, nogil=True)
+def _crossing(t, a, n, i, level):
+    """
+    Return where a reaches ``level`` in [t_i, t_i+1], by the parabolas through its neighbours.
+
+    The mean of the crossings of the parabolas through (i-1, i, i+1) and (i, i+1, i+2) that
+    fall in the interval (not across a jump); the linear one where neither does.
+    """
+    total = 0.0
+    count = 0
+    for first in (i - 1, i):
+        if first < 0 or first + 2 >= n:
+            continue
+        t0, t1, t2 = t[first], t[first + 1], t[first + 2]
+        if t1 - t0 <= JUMP_GAP or t2 - t1 <= JUMP_GAP:
+            continue
+        y0, y1, y2 = a[first], a[first + 1], a[first + 2]
+        d0, d1 = (y1 - y0) / (t1 - t0), (y2 - y1) / (t2 - t1)
+        curv = (d1 - d0) / (t2 - t0)
+        # y = y0 + d0 (x - t0) + curv (x - t0) (x - t1) = level, with x - t_i = s.
+        ti = t[i]
+        # In powers of s = x - ti: c2 s^2 + c1 s + c0.
+        u0, u1 = ti - t0, ti - t1
+        c2 = curv
+        c1 = d0 + curv * (u0 + u1)
+        c0 = y0 + d0 * u0 + curv * u0 * u1 - level
+        r1, r2 = _roots(c2, c1, c0) if c2 != 0.0 else (math.nan, -c0 / c1 if c1 != 0.0
+                                                       else math.nan)
+        h = t[i + 1] - ti
+        for r in (r1, r2):
+            if r >= 0.0 and r <= h:
+                total += ti + r
+                count += 1
+                break
+    if count == 0:
+        return t[i] + (t[i + 1] - t[i]) * (level - a[i]) / (a[i + 1] - a[i])
+    return total / count
+
+
+@njit(cache=True, nogil=True)
+def _measure_above_smooth(t, a, n, level):
+    """Return the measure of {a >= level}, the crossings located by :func:`_crossing`."""
+    total = 0.0
+    for i in range(n - 1):
+        lo, hi = min(a[i], a[i + 1]), max(a[i], a[i + 1])
+        h = t[i + 1] - t[i]
+        if level <= lo:
+            total += h
+        elif level < hi:
+            x = _crossing(t, a, n, i, level)
+            total += (t[i + 1] - x) if a[i + 1] > a[i] else (x - t[i])
+    return total
+
+
+@njit(cache=True, nogil=True)
+def a3ms(t, a, n, duration):
+    """
+    Return the largest level A with |{t : a(t) >= A}| >= duration.
+
+    As :func:`headneck_ros.metrics.a3ms` (FMVSS 208 S6.3, cumulative): bisection on A for the
+    piecewise-linear a, then secant steps with the crossings read by parabolas
+    (:func:`_measure_above_smooth`). NaN when the record is shorter than ``duration``.
+    """
+    if n < 2 or t[n - 1] - t[0] < duration * (1.0 - _WINDOW_SLACK):
+        return math.nan
+    target = duration * (1.0 - _WINDOW_SLACK)
+    lo, hi = 0.0, 0.0
+    for i in range(n):
+        hi = max(hi, a[i])
+    if _measure_above(t, a, n, hi) >= target:
+        return hi
+    top = hi
+    # The segments that reach lo; those below a raised lo are dropped.
+    active = np.arange(n - 1)
+    n_active = n - 1
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        total = 0.0
+        for r in range(n_active):
+            i = active[r]
+            s_lo, s_hi = min(a[i], a[i + 1]), max(a[i], a[i + 1])
+            if mid <= s_lo:
+                total += t[i + 1] - t[i]
+            elif mid < s_hi:
+                total += (t[i + 1] - t[i]) * (s_hi - mid) / (s_hi - s_lo)
+        if total >= target:
+            lo = mid
+            keep = 0
+            for r in range(n_active):
+                i = active[r]
+                if max(a[i], a[i + 1]) > lo:
+                    active[keep] = i
+                    keep += 1
+            n_active = keep
+        else:
+            hi = mid
+        if hi - lo <= 1e-13 * hi:
+            break
+    # Secant on the smooth measure, from the linear answer.
+    x0, x1 = lo, lo * (1.0 - 1e-3)
+    f0 = _measure_above_smooth(t, a, n, x0) - target
+    f1 = _measure_above_smooth(t, a, n, x1) - target
+    for _ in range(4):
+        if f1 == f0:
+            break
+        x2 = x1 - f1 * (x1 - x0) / (f1 - f0)
+        if not (x2 > 0.0 and x2 < top):
+            break
+        x0, f0 = x1, f1
+        x1, f1 = x2, _measure_above_smooth(t, a, n, x2) - target
+        if abs(x1 - x0) <= 1e-12 * x1:
+            break
+    return x1 if abs(f1) < abs(f0) or f1 == f0 else x0
