@@ -19,9 +19,10 @@ Read to higher order from the few samples of a run's DTM steps, as
 :mod:`headneck_ros.sweep_metrics` explains: HIC integrates |a| by piecewise quadratics (the mean
 of the two parabolas through each interval's neighbours, fourth order) and refines the best pair
 of samples with the closed forms of :func:`headneck_ros.metrics.hic`; a3ms measures
-{|a| >= A} with the level crossings read by parabolas. Samples closer than ``sweep_metrics.JUMP_GAP`` are the two sides of a load jump.
-``JUMP_GAP`` is defined once, in sweep_metrics; numba freezes it into this file's cache too, so
-after changing it delete ``headneck_ros/__pycache__/*.nb[ic]``.
+{|a| >= A} with the level crossings read by parabolas. Samples closer than
+``sweep_metrics.JUMP_GAP`` are the two sides of a load jump. ``JUMP_GAP`` is defined once, in
+sweep_metrics; numba freezes it into this file's cache too, so after changing it delete
+``headneck_ros/__pycache__/*.nb[ic]``.
 """
 
 import math
