@@ -24,23 +24,11 @@ import signal
 import subprocess
 import sys
 
-from headneck_ros.nodes.dds import reserve_domain
 from headneck_ros.nodes.observer import BackgroundNode
 from rclpy.parameter import Parameter
 from rclpy.parameter_client import AsyncParameterClient
 
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-
-
-def domain_id(offset):
-    """
-    Return a ROS domain id in [100, 150) that no other test run, demo or benchmark holds.
-
-    Held until the process exits (headneck_ros.nodes.dds.reserve_domain); ``offset`` names the
-    caller and is kept for the call sites.
-    """
-    del offset
-    return reserve_domain(100, 150)
 
 
 def ros_env(domain):

@@ -28,7 +28,7 @@ import xml.etree.ElementTree as ElementTree
 
 from headneck_ros.nodes import dds, qos
 import pytest
-from ros_helpers import domain_id, Follower, NodeProcess
+from ros_helpers import Follower, NodeProcess
 from sensor_msgs.msg import JointState
 
 REPO = Path(__file__).resolve().parents[1]
@@ -88,10 +88,9 @@ def test_the_profile_is_found_in_an_install_prefix(tmp_path):
 
 
 @pytest.mark.ros
-def test_a_late_reader_receives_joint_states_soon(tmp_path, monkeypatch):
+def test_a_late_reader_receives_joint_states_soon(tmp_path, monkeypatch, domain):
     for name in dds.PROFILE_VARIABLES:
         monkeypatch.delenv(name, raising=False)  # the simulator picks the shipped profile
-    domain = domain_id(11)
     sim = NodeProcess('headneck_ros.nodes.simulator', [], domain, tmp_path / 'simulator.log')
     waits = []
     try:

@@ -56,7 +56,7 @@ from rclpy.experimental import EventsExecutor
 from rclpy.parameter import Parameter
 from rclpy.parameter_client import AsyncParameterClient
 from rclpy.qos import QoSProfile
-from ros_helpers import domain_id, Follower, NodeProcess
+from ros_helpers import Follower, NodeProcess
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64, Float64MultiArray
 
@@ -428,10 +428,10 @@ class Watch:
 
 
 @pytest.fixture(scope='module')
-def graph(tmp_path_factory):
+def graph(tmp_path_factory, module_domain):
     """Start simulator and load_input; yield (follower, watch, raw joint_states, procs)."""
     logs = tmp_path_factory.mktemp('fuzz')
-    domain = domain_id(7)
+    domain = module_domain
     sim = NodeProcess('headneck_ros.nodes.simulator', [], domain, logs / 'simulator.log')
     load = NodeProcess('headneck_ros.nodes.load_input', [], domain, logs / 'load_input.log')
     follower = Follower(domain, 'fuzzer')

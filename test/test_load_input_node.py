@@ -31,7 +31,7 @@ from headneck_ros.params import RunParams
 from headneck_ros.solvers import solve
 import numpy as np
 import pytest
-from ros_helpers import domain_id, Follower, NodeProcess, stamp_ns
+from ros_helpers import Follower, NodeProcess, stamp_ns
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64, Float64MultiArray
 
@@ -74,10 +74,10 @@ def test_frame_id_overrides():
 
 
 @pytest.fixture(scope='module')
-def graph(tmp_path_factory):
+def graph(tmp_path_factory, module_domain):
     """Start simulator and load_input; yield (follower, simulator, load_input)."""
     logs = tmp_path_factory.mktemp('nodes')
-    domain = domain_id(1)
+    domain = module_domain
     sim = NodeProcess('headneck_ros.nodes.simulator', [], domain, logs / 'simulator.log')
     load = NodeProcess('headneck_ros.nodes.load_input', [], domain, logs / 'load_input.log')
     follower = Follower(domain)

@@ -42,14 +42,13 @@ pytestmark = pytest.mark.ros
 HERE = Path(__file__).resolve().parent
 PUBLISHER = HERE / 'pub_joint_states.py'
 COUNT = 3000
-_DOMAINS = itertools.count()
 TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
 
 
-def ros_env():
-    """Return an environment with a ROS domain unique to this test run and test."""
+def ros_env(domain):
+    """Return an environment with the test's private ROS domain (conftest.domain)."""
     env = dict(os.environ)
-    env['ROS_DOMAIN_ID'] = str(100 + (os.getpid() * 7 + next(_DOMAINS)) % 130)
+    env['ROS_DOMAIN_ID'] = str(domain)
     env['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
     env['PYTHONPATH'] = os.pathsep.join([str(HERE.parent), env.get('PYTHONPATH', '')])
     env['PYTHONUNBUFFERED'] = '1'
@@ -117,8 +116,8 @@ def recorded_sequence(bag):
 
 
 @pytest.mark.parametrize('sig', [signal.SIGINT, signal.SIGTERM], ids=['SIGINT', 'SIGTERM'])
-def test_signal_closes_bag_without_loss(tmp_path, procs, sig):
-    env = ros_env()
+def test_signal_closes_bag_without_loss(tmp_path, procs, sig, domain):
+    env = ros_env(domain)
     bag = tmp_path / 'run'
     recorder = start_recorder(procs, env, bag)  # default topic list
     pub = procs.start([sys.executable, str(PUBLISHER), str(COUNT), '1000'], env,
@@ -137,8 +136,8 @@ def test_signal_closes_bag_without_loss(tmp_path, procs, sig):
     assert not list(bag.glob('*.open'))
 
 
-def test_sqlite3_storage_and_run_parameters(tmp_path, procs):
-    env = ros_env()
+def test_sqlite3_storage_and_run_parameters(tmp_path, procs, domain):
+    env = ros_env(domain)
     bag = tmp_path / 'run'
     recorder = start_recorder(procs, env, bag, 'storage:=sqlite3', 'topics:=[joint_states]',
                               'segment_duration:=0.5')
@@ -162,8 +161,8 @@ def test_sqlite3_storage_and_run_parameters(tmp_path, procs):
     assert sidecar['simulator']['ros__parameters']['model']['head_mass'] == 4.0
 
 
-def test_sigkill_loses_at_most_the_open_segment(tmp_path, procs):
-    env = ros_env()
+def test_sigkill_loses_at_most_the_open_segment(tmp_path, procs, domain):
+    env = ros_env(domain)
     bag = tmp_path / 'run'
     recorder = start_recorder(procs, env, bag, 'topics:=[joint_states]',
                               'segment_duration:=0.5')
@@ -196,9 +195,9 @@ def test_sigkill_loses_at_most_the_open_segment(tmp_path, procs):
     assert 2500 - len(seq) <= 2 * max(per_file)
 
 
-def test_status_reports_what_is_received(tmp_path, procs):
+def test_status_reports_what_is_received(tmp_path, procs, domain):
     from headneck_ros.nodes.observer import Observer
-    env = ros_env()
+    env = ros_env(domain)
     bag = tmp_path / 'run'
     recorder = start_recorder(procs, env, bag, 'topics:=[joint_states]')
     pub = procs.start([sys.executable, str(PUBLISHER), '500', '1000'], env,
@@ -222,13 +221,13 @@ def test_status_reports_what_is_received(tmp_path, procs):
     assert len(recorded_sequence(bag)) == 500
 
 
-def test_default_topics_record_the_simulator_neck_load(tmp_path, procs):
+def test_default_topics_record_the_simulator_neck_load(tmp_path, procs, domain):
     """With the default topic list the bag holds neck_load (WrenchStamped) beside joint_states."""
     from headneck_ros.bag import read_bag, WRENCH_STAMPED
     from headneck_ros.nodes.observer import Observer
     from headneck_ros.nodes.recorder import DEFAULT_TOPICS
     assert 'neck_load' in DEFAULT_TOPICS
-    env = ros_env()
+    env = ros_env(domain)
     bag = tmp_path / 'run'
     recorder = start_recorder(procs, env, bag)  # default topic list
     sim = procs.start([sys.executable, '-m', 'headneck_ros.nodes.simulator'], env,

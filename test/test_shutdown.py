@@ -32,7 +32,7 @@ from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import WrenchStamped
 from headneck_ros.nodes import qos
 import pytest
-from ros_helpers import domain_id, Follower, NodeProcess
+from ros_helpers import Follower, NodeProcess
 from rosbags.rosbag2 import Reader
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64, Float64MultiArray
@@ -80,8 +80,7 @@ def _burst(pubs):
 
 
 @pytest.mark.parametrize('sig', [signal.SIGINT, signal.SIGTERM], ids=['SIGINT', 'SIGTERM'])
-def test_nodes_exit_promptly_after_a_burst(tmp_path, sig):
-    domain = domain_id(8 if sig == signal.SIGINT else 9)
+def test_nodes_exit_promptly_after_a_burst(tmp_path, sig, domain):
     bag = tmp_path / 'bag'
     procs = {
         'simulator': NodeProcess('headneck_ros.nodes.simulator', [], domain,

@@ -37,7 +37,7 @@ from headneck_ros.solvers import JOINT_NAMES, solve
 import numpy as np
 import pytest
 from rclpy.serialization import deserialize_message
-from ros_helpers import domain_id, Follower, NodeProcess, REPO, ros_env, stamp_ns
+from ros_helpers import Follower, NodeProcess, REPO, ros_env, stamp_ns
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_srvs.srv import SetBool, Trigger
@@ -50,10 +50,10 @@ LINEAR = RunParams(model=ModelParams(rom_moment=(0.0, 0.0)))
 
 
 @pytest.fixture(scope='module')
-def graph(tmp_path_factory):
+def graph(tmp_path_factory, module_domain):
     """Start simulator and load_input; yield (follower, simulator process)."""
     logs = tmp_path_factory.mktemp('nodes')
-    domain = domain_id(0)
+    domain = module_domain
     sim = NodeProcess('headneck_ros.nodes.simulator',
                       ['--ros-args', '-p', 'publish_clock:=true', '-p',
                        'model.rom_moment:=[0.0, 0.0]'], domain, logs / 'simulator.log')
@@ -424,12 +424,11 @@ def test_bad_inputs_are_rejected_counted_and_change_nothing(graph):
     assert sim.proc.poll() is None
 
 
-def test_params_file_sets_the_model_and_node_parameters(tmp_path):
+def test_params_file_sets_the_model_and_node_parameters(tmp_path, domain):
     """``--ros-args --params-file config/headneck.yaml`` plus an override file, as ros2 run."""
     override = tmp_path / 'override.yaml'
     override.write_text('simulator:\n  ros__parameters:\n    publish_rate: 250.0\n'
                         '    model:\n      head_mass: 5.5\n      stiffness: [30, 8, 0]\n')
-    domain = domain_id(5)
     sim = NodeProcess('headneck_ros.nodes.simulator',
                       ['--ros-args', '--params-file', f'{REPO}/config/headneck.yaml',
                        '--params-file', str(override)], domain, tmp_path / 'simulator.log')
@@ -449,11 +448,11 @@ def test_params_file_sets_the_model_and_node_parameters(tmp_path):
         assert sim.stop() == 0, sim.log()
 
 
-def test_bad_params_file_is_one_line_error(tmp_path):
+def test_bad_params_file_is_one_line_error(tmp_path, domain):
     bad = tmp_path / 'bad.yaml'
     bad.write_text('simulator:\n  ros__parameters:\n    model:\n      head_mass: -4.0\n')
     run = subprocess.run([sys.executable, '-m', 'headneck_ros.nodes.simulator', '--ros-args',
-                          '--params-file', str(bad)], env=ros_env(domain_id(6)),
+                          '--params-file', str(bad)], env=ros_env(domain),
                          capture_output=True, text=True, timeout=60)
     assert run.returncode == 2
     assert 'Traceback' not in run.stderr
