@@ -89,7 +89,7 @@ KEYS = {
     'ament_pep257': 'ament_pep257',
 }
 # Imports of the tests that are the tests' own modules.
-LOCAL = {'headneck_ros', 'ros_helpers', 'test_recover', 'pub_joint_states'}
+LOCAL = {'headneck_ros', 'ros_helpers', 'fakes', 'test_recover', 'pub_joint_states'}
 
 
 def _imports(paths):

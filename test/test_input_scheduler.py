@@ -16,6 +16,7 @@
 
 import math
 
+from fakes import FakeClock
 from headneck_ros.input_scheduler import InputScheduler
 from headneck_ros.input_streams import Rejected
 from headneck_ros.loads import SampledEffort, SampledWrench
@@ -40,19 +41,9 @@ class FakeSim:
         self.loads.append(load)
 
 
-class FakeClock:
-    """A wall clock that moves only when told."""
-
-    def __init__(self):
-        self.now = 100.0
-
-    def __call__(self):
-        return self.now
-
-
 def scheduler(t=0.0, timeout=4.0, tolerance=1e-4):
     closed = []
-    inputs = InputScheduler(FakeSim(t), FakeClock(), timeout, tolerance, closed.append)
+    inputs = InputScheduler(FakeSim(t), FakeClock(100.0), timeout, tolerance, closed.append)
     return inputs, inputs.sim, inputs.clock, closed
 
 
@@ -112,7 +103,7 @@ def test_a_stamp_within_tolerance_acts_only_after_the_current_time():
     run = RunParams(model=ModelParams(rom_moment=(0.0, 0.0)))
     sim = Simulation(run)
     sim.advance(0.01)
-    inputs = InputScheduler(sim, FakeClock(), 4.0, 1e-4)
+    inputs = InputScheduler(sim, FakeClock(100.0), 4.0, 1e-4)
     inputs.add('w', 0.01 - 1e-4, FX, wrench)
     inputs.add('w', 0.02, ZERO, wrench)
     inputs.horizon()
@@ -194,7 +185,7 @@ def test_a_stamp_zero_hold_that_has_ended_is_not_taken_back():
 def test_stamp_zero_values_net_to_the_newest_in_a_run():
     """Summed, the hold loads give the newest value from each change on."""
     sim = Simulation(RunParams())
-    inputs = InputScheduler(sim, FakeClock(), 4.0, 1e-4)
+    inputs = InputScheduler(sim, FakeClock(100.0), 4.0, 1e-4)
     inputs.add('e', None, (2.0, 0.0, 0.0), SampledEffort)
     sim.advance(0.01)
     inputs.add('e', None, (-1.0, 0.0, 0.0), SampledEffort)

@@ -16,22 +16,13 @@
 
 import math
 
+from fakes import FakeClock
 from headneck_ros.pacing import FAST_BATCH, FAST_TICK, MAX_LAG, PACED_BATCH, Pacer
 import pytest
 
 
-class FakeClock:
-    """A wall clock that moves only when told."""
-
-    def __init__(self):
-        self.now = 50.0
-
-    def __call__(self):
-        return self.now
-
-
 def pacer(rate=1000.0, factor=1.0):
-    clock = FakeClock()
+    clock = FakeClock(50.0)
     return Pacer(rate, factor, clock), clock
 
 

@@ -16,6 +16,7 @@
 
 from dataclasses import replace
 
+from fakes import FakeClock
 from headneck_ros.input_streams import Rejected
 from headneck_ros.loads import ActivationStep, SampledEffort, SampledWrench
 from headneck_ros.nodes.simulator import NODE_PARAMETERS
@@ -29,16 +30,6 @@ import pytest
 MS = 1_000_000
 NS = 1_000_000_000
 RATE = 1000.0
-
-
-class FakeClock:
-    """A wall clock that moves only when told."""
-
-    def __init__(self):
-        self.now = 10.0
-
-    def __call__(self):
-        return self.now
 
 
 class Log:
@@ -65,7 +56,7 @@ def encode(stamps, x, effort, twist, accel, neck):
 def core(run=None, **settings):
     values = {name: NODE_PARAMETERS[name][0] for name in SETTINGS}
     values.update(settings)
-    clock, log = FakeClock(), Log()
+    clock, log = FakeClock(10.0), Log()
     return SimulatorCore(run or RunParams(), RATE, encode, values, clock, log), clock, log
 
 
