@@ -54,7 +54,8 @@ import time
 from headneck_ros import loads, model, params, solvers
 from headneck_ros.transforms import (P_AXIS_ANGLE, P_DAMPING, P_GRAVITY, P_HEAD_COM,
                                      P_HEAD_INERTIA, P_HEAD_MASS, P_NECK_INERTIA, P_NECK_LENGTH,
-                                     P_NECK_MASS, P_REST, P_STIFFNESS, P_TOTAL_MASS)
+                                     P_NECK_MASS, P_REST, P_ROM_MAX, P_ROM_MIN, P_ROM_MOMENT,
+                                     P_ROM_RATE, P_STIFFNESS, P_TOTAL_MASS)
 import numpy as np
 from scipy.integrate import solve_ivp
 
@@ -91,11 +92,12 @@ def interleaved(funcs, rounds, batch, clock):
 
 class HeyokaModel:
     """
-    The full model of DESIGN.md section 2 under one Impact, as a heyoka Taylor integrator.
+    The full model of DESIGN.md sections 2 and 6 under one Impact, as a heyoka Taylor integrator.
 
-    M(q) u' = J_p^T f(t) - K (q - q0) - D u - c(q, u) - G(q), solved for u' with the cofactor
-    inverse of the symmetric 3x3 M (as in headneck_ros.transforms). f(t) = par[0:2] sin(pi (t - t0)
-    / T) during the pulse, par = 0 outside; a moment par[2] sin(...) adds to both neck rows.
+    M(q) u' = J_p^T f(t) - K (q - q0) - D u + tau_stop(q) - c(q, u) - G(q), solved for u' with
+    the cofactor inverse of the symmetric 3x3 M (as in headneck_ros.transforms). f(t) = par[0:2]
+    sin(pi (t - t0) / T) during the pulse, par = 0 outside; a moment par[2] sin(...) adds to both
+    neck rows.
     """
 
     def __init__(self, run, impact, tol=None, fp_type=float):
@@ -131,8 +133,15 @@ class HeyokaModel:
         jz_psi = -dd * hy.sin(th) - rr * hy.cos(th)
         jx_xi = length * hy.cos(xi) + jx_psi
         jz_xi = -length * hy.sin(xi) + jz_psi
-        r1 = jx_xi * fx + jz_xi * fz + my - k[0] * (xi - q0[0]) - d[0] * dxi - c1 - g1
-        r2 = jx_psi * fx + jz_psi * fz + my - k[1] * (psi - q0[1]) - d[1] * dpsi - c2 - g2
+        # The range-of-motion stops of DESIGN.md section 6 (0 when rom_moment is 0).
+        stops = []
+        for j, q in enumerate((xi, psi)):
+            a_j, b_j = float(p[P_ROM_MOMENT + j]), float(p[P_ROM_RATE + j])
+            lo, hi = float(p[P_ROM_MIN + j]), float(p[P_ROM_MAX + j])
+            stops.append(-a_j * (hy.exp(b_j * (q - hi)) - hy.exp(b_j * (lo - q))) if a_j else 0.0)
+        r1 = jx_xi * fx + jz_xi * fz + my - k[0] * (xi - q0[0]) - d[0] * dxi - c1 - g1 + stops[0]
+        r2 = jx_psi * fx + jz_psi * fz + my - k[1] * (psi - q0[1]) - d[1] * dpsi - c2 - g2 \
+            + stops[1]
         r3 = np.cos(alpha) * fx + np.sin(alpha) * fz - k[2] * (chi - q0[2]) - d[2] * dchi \
             - c3 - g3
         i11 = m22 * m33 - m23 * m23

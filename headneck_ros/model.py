@@ -380,10 +380,19 @@ def rom_overshoot(q, p):
     Return how far (rad, >= 0) the neck and head joints of ``q`` (n, 3) went beyond their range.
 
     max over the rows of max(q - q_max, q_min - q, 0) per joint (model.rom_min, model.rom_max,
-    DESIGN.md section 6), whether or not the stop is on; 0 for no rows.
+    DESIGN.md section 6), whether or not the stop is on; 0 for no rows. Compiled: every
+    solve() result carries it.
     """
-    q = np.asarray(q, dtype=float).reshape(-1, 3)[:, :2]
-    if q.shape[0] == 0:
-        return np.zeros(2)
-    beyond = np.maximum(q - p[P_ROM_MAX:P_ROM_MAX + 2], p[P_ROM_MIN:P_ROM_MIN + 2] - q)
-    return np.maximum(beyond.max(axis=0), 0.0)
+    out = np.zeros(2)
+    _rom_overshoot(np.asarray(q, dtype=float).reshape(-1, 3), p[P_ROM_MIN:P_ROM_MIN + 2],
+                   p[P_ROM_MAX:P_ROM_MAX + 2], out)
+    return out
+
+
+@njit(cache=True)
+def _rom_overshoot(q, q_min, q_max, out):
+    for i in range(q.shape[0]):
+        for j in range(2):
+            beyond = max(q[i, j] - q_max[j], q_min[j] - q[i, j])
+            if beyond > out[j]:
+                out[j] = beyond
