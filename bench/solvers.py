@@ -52,15 +52,13 @@ from dataclasses import replace
 import time
 
 from headneck_ros import loads, model, params, solvers
-from headneck_ros.transforms import (P_AXIS_ANGLE, P_DAMPING, P_GRAVITY, P_HEAD_COM,
-                                     P_HEAD_INERTIA, P_HEAD_MASS, P_NECK_INERTIA, P_NECK_LENGTH,
-                                     P_NECK_MASS, P_REST, P_ROM_MAX, P_ROM_MIN, P_ROM_MOMENT,
-                                     P_ROM_RATE, P_STIFFNESS, P_TOTAL_MASS)
+from headneck_ros.transforms import P_HEAD_COM
 import numpy as np
 from scipy.integrate import solve_ivp
 
 try:
     import heyoka as hy
+    import heyoka_model
 except ImportError:  # optional bench dependency (requirements-bench.txt)
     hy = None
 
@@ -104,57 +102,11 @@ class HeyokaModel:
         if impact.shape != 'half_sine' or impact.frame != 'world':
             raise ValueError('the heyoka bench model takes a world-frame half-sine impact')
         p = model.kernel_parameters(run.model)
-        m_h, m_n, length, h, h_zz, n_zz, g, alpha, m_tot = (float(p[i]) for i in (
-            P_HEAD_MASS, P_NECK_MASS, P_NECK_LENGTH, P_HEAD_COM, P_HEAD_INERTIA, P_NECK_INERTIA,
-            P_GRAVITY, P_AXIS_ANGLE, P_TOTAL_MASS))
-        k, d = p[P_STIFFNESS:P_STIFFNESS + 3], p[P_DAMPING:P_DAMPING + 3]
-        q0 = p[P_REST:P_REST + 3]
-        xi, psi, chi, dxi, dpsi, dchi = hy.make_vars('xi', 'psi', 'chi', 'dxi', 'dpsi', 'dchi')
-        a = m_n * length / 2 + m_h * length
-        th = xi + psi
-        m11 = h_zz + n_zz + m_n * length ** 2 / 4 + m_h * (length ** 2 + h ** 2) \
-            + 2 * m_h * length * h * hy.cos(psi)
-        m22 = h_zz + m_h * h ** 2
-        m12 = m22 + m_h * length * h * hy.cos(psi)
-        m23 = m_h * h * hy.cos(th + alpha)
-        m13 = a * hy.cos(xi + alpha) + m23
-        m33 = m_tot
-        c1 = -m_h * length * h * hy.sin(psi) * (2 * dxi * dpsi + dpsi ** 2)
-        c2 = m_h * length * h * hy.sin(psi) * dxi ** 2
-        c3 = -a * hy.sin(xi + alpha) * dxi ** 2 - m_h * h * hy.sin(th + alpha) * (dxi + dpsi) ** 2
-        g1 = -a * g * hy.sin(xi) - m_h * g * h * hy.sin(th)
-        g2 = -m_h * g * h * hy.sin(th)
-        g3 = m_tot * g * np.sin(alpha)
+        h = float(p[P_HEAD_COM])
         pulse = hy.sin(np.pi / impact.duration * (hy.time - impact.start))
-        fx, fz, my = hy.par[0] * pulse, hy.par[1] * pulse, hy.par[2] * pulse
-        dd, rr = (h, 0.0) if impact.point is None else (float(v) for v in impact.point)
-        # J_p of DESIGN.md section 2 for the point (d, r) on the head.
-        jx_psi = dd * hy.cos(th) - rr * hy.sin(th)
-        jz_psi = -dd * hy.sin(th) - rr * hy.cos(th)
-        jx_xi = length * hy.cos(xi) + jx_psi
-        jz_xi = -length * hy.sin(xi) + jz_psi
-        # The range-of-motion stops of DESIGN.md section 6 (0 when rom_moment is 0).
-        stops = []
-        for j, q in enumerate((xi, psi)):
-            a_j, b_j = float(p[P_ROM_MOMENT + j]), float(p[P_ROM_RATE + j])
-            lo, hi = float(p[P_ROM_MIN + j]), float(p[P_ROM_MAX + j])
-            stops.append(-a_j * (hy.exp(b_j * (q - hi)) - hy.exp(b_j * (lo - q))) if a_j else 0.0)
-        r1 = jx_xi * fx + jz_xi * fz + my - k[0] * (xi - q0[0]) - d[0] * dxi - c1 - g1 + stops[0]
-        r2 = jx_psi * fx + jz_psi * fz + my - k[1] * (psi - q0[1]) - d[1] * dpsi - c2 - g2 \
-            + stops[1]
-        r3 = np.cos(alpha) * fx + np.sin(alpha) * fz - k[2] * (chi - q0[2]) - d[2] * dchi \
-            - c3 - g3
-        i11 = m22 * m33 - m23 * m23
-        i12 = m13 * m23 - m12 * m33
-        i13 = m12 * m23 - m13 * m22
-        i22 = m11 * m33 - m13 * m13
-        i23 = m12 * m13 - m11 * m23
-        i33 = m11 * m22 - m12 * m12
-        det = m11 * i11 + m12 * i12 + m13 * i13
-        system = [(xi, dxi), (psi, dpsi), (chi, dchi),
-                  (dxi, (i11 * r1 + i12 * r2 + i13 * r3) / det),
-                  (dpsi, (i12 * r1 + i22 * r2 + i23 * r3) / det),
-                  (dchi, (i13 * r1 + i23 * r2 + i33 * r3) / det)]
+        point = (h, 0.0) if impact.point is None else tuple(float(v) for v in impact.point)
+        system = heyoka_model.equations(p, hy.par[0] * pulse, hy.par[1] * pulse,
+                                        hy.par[2] * pulse, point)
         kwargs = {} if tol is None else {'tol': tol}
         self.fp_type = fp_type
         self.x0 = np.array([*run.initial.position, *run.initial.velocity], dtype=fp_type)

@@ -44,14 +44,12 @@ import os
 import time
 
 from headneck_ros import params, run_metrics, solvers, sweep_batch, sweep_engine, sweep_spec
-from headneck_ros.transforms import (P_AXIS_ANGLE, P_DAMPING, P_GRAVITY, P_HEAD_COM,
-                                     P_HEAD_INERTIA, P_HEAD_MASS, P_NECK_INERTIA, P_NECK_LENGTH,
-                                     P_NECK_MASS, P_REST, P_ROM_MAX, P_ROM_MIN, P_ROM_MOMENT,
-                                     P_ROM_RATE, P_SIZE, P_STIFFNESS, P_TOTAL_MASS)
+from headneck_ros.transforms import P_SIZE
 import numpy as np
 
 try:
     import heyoka as hy
+    import heyoka_model
 except ImportError:  # optional bench dependency (requirements-bench.txt)
     hy = None
 
@@ -78,57 +76,9 @@ def heyoka_integrator(tol):
     the cofactor inverse as in transforms.taylor (DESIGN.md sections 2 and 6).
     """
     par = hy.par
-    xi, psi, chi, dxi, dpsi, dchi = hy.make_vars('xi', 'psi', 'chi', 'dxi', 'dpsi', 'dchi')
-    m_h, m_n, length, h = par[P_HEAD_MASS], par[P_NECK_MASS], par[P_NECK_LENGTH], \
-        par[P_HEAD_COM]
-    h_zz, n_zz, g, alpha = par[P_HEAD_INERTIA], par[P_NECK_INERTIA], par[P_GRAVITY], \
-        par[P_AXIS_ANGLE]
-    m_tot = par[P_TOTAL_MASS]
-    a = m_n * length / 2 + m_h * length
-    th = xi + psi
-    m11 = h_zz + n_zz + m_n * length ** 2 / 4 + m_h * (length ** 2 + h ** 2) \
-        + 2 * m_h * length * h * hy.cos(psi)
-    m22 = h_zz + m_h * h ** 2
-    m12 = m22 + m_h * length * h * hy.cos(psi)
-    m23 = m_h * h * hy.cos(th + alpha)
-    m13 = a * hy.cos(xi + alpha) + m23
-    m33 = m_tot
-    c1 = -m_h * length * h * hy.sin(psi) * (2 * dxi * dpsi + dpsi ** 2)
-    c2 = m_h * length * h * hy.sin(psi) * dxi ** 2
-    c3 = -a * hy.sin(xi + alpha) * dxi ** 2 - m_h * h * hy.sin(th + alpha) * (dxi + dpsi) ** 2
-    g1 = -a * g * hy.sin(xi) - m_h * g * h * hy.sin(th)
-    g2 = -m_h * g * h * hy.sin(th)
-    g3 = m_tot * g * hy.sin(alpha)
     pulse = par[PAR_ON] * hy.sin(np.pi * (hy.time - par[PAR_START]) / par[PAR_DURATION])
-    fx, fz, my = par[PAR_FX] * pulse, par[PAR_FZ] * pulse, par[PAR_MY] * pulse
-    dd, rr = par[PAR_D], par[PAR_R]
-    jx_psi = dd * hy.cos(th) - rr * hy.sin(th)
-    jz_psi = -dd * hy.sin(th) - rr * hy.cos(th)
-    jx_xi = length * hy.cos(xi) + jx_psi
-    jz_xi = -length * hy.sin(xi) + jz_psi
-
-    def stop(q, j):
-        return par[P_ROM_MOMENT + j] * (hy.exp(par[P_ROM_RATE + j] * (q - par[P_ROM_MAX + j]))
-                                        - hy.exp(par[P_ROM_RATE + j] * (par[P_ROM_MIN + j] - q)))
-
-    k, d, q0 = P_STIFFNESS, P_DAMPING, P_REST
-    r1 = jx_xi * fx + jz_xi * fz + my - par[k] * (xi - par[q0]) - par[d] * dxi - stop(xi, 0) \
-        - c1 - g1
-    r2 = jx_psi * fx + jz_psi * fz + my - par[k + 1] * (psi - par[q0 + 1]) - par[d + 1] * dpsi \
-        - stop(psi, 1) - c2 - g2
-    r3 = hy.cos(alpha) * fx + hy.sin(alpha) * fz - par[k + 2] * (chi - par[q0 + 2]) \
-        - par[d + 2] * dchi - c3 - g3
-    i11 = m22 * m33 - m23 * m23
-    i12 = m13 * m23 - m12 * m33
-    i13 = m12 * m23 - m13 * m22
-    i22 = m11 * m33 - m13 * m13
-    i23 = m12 * m13 - m11 * m23
-    i33 = m11 * m22 - m12 * m12
-    det = m11 * i11 + m12 * i12 + m13 * i13
-    system = [(xi, dxi), (psi, dpsi), (chi, dchi),
-              (dxi, (i11 * r1 + i12 * r2 + i13 * r3) / det),
-              (dpsi, (i12 * r1 + i22 * r2 + i23 * r3) / det),
-              (dchi, (i13 * r1 + i23 * r2 + i33 * r3) / det)]
+    system = heyoka_model.equations(par, par[PAR_FX] * pulse, par[PAR_FZ] * pulse,
+                                    par[PAR_MY] * pulse, (par[PAR_D], par[PAR_R]))
 
     def switch_on(ta, d_sgn):
         ta.pars[PAR_ON] = 1.0
