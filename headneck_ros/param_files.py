@@ -80,6 +80,23 @@ def nest(flat, node='simulator'):
     return {node: {'ros__parameters': tree}}
 
 
+def read_yaml(path, what):
+    """
+    Return the YAML tree of the file ``path``; a one-line HeadneckError naming ``what`` if not.
+
+    ``what`` names the kind of file in the error ('parameter file', 'distribution file').
+    """
+    try:
+        with open(path, encoding='utf-8') as stream:
+            return yaml.safe_load(stream)
+    except (OSError, UnicodeDecodeError) as error:
+        reason = getattr(error, 'strerror', None) or str(error)
+        raise HeadneckError(f'cannot read {what} {path}: {reason}') from None
+    except yaml.YAMLError as error:
+        raise HeadneckError(f'{what} {path} is not valid YAML: '
+                            f'{str(error).splitlines()[0]}') from None
+
+
 def read_file(path, node='simulator'):
     """
     Read the parameters of one node of a ROS 2 parameter file as a flat dict.
@@ -102,15 +119,7 @@ def read_file(path, node='simulator'):
         The file is unreadable, not YAML or has no such section (one line, naming the file).
 
     """
-    try:
-        with open(path, encoding='utf-8') as stream:
-            tree = yaml.safe_load(stream)
-    except (OSError, UnicodeDecodeError) as error:
-        reason = getattr(error, 'strerror', None) or str(error)
-        raise HeadneckError(f'cannot read parameter file {path}: {reason}') from None
-    except yaml.YAMLError as error:
-        raise HeadneckError(f'parameter file {path} is not valid YAML: '
-                            f'{str(error).splitlines()[0]}') from None
+    tree = read_yaml(path, 'parameter file')
     try:
         if node is None:
             node = next(iter(tree))

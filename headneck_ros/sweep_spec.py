@@ -38,10 +38,9 @@ distribution's inverse CDF of the unit samples (normal: scipy.special.ndtri).
 from dataclasses import dataclass
 import math
 
-from headneck_ros import loads, params, run_keys
+from headneck_ros import loads, param_files, params, run_keys
 from headneck_ros.errors import HeadneckError
 import numpy as np
-import yaml
 
 SAMPLINGS = ('random', 'lhs', 'sobol')
 """The sampling methods of :func:`draw`."""
@@ -194,16 +193,7 @@ def check(spec, run=None, impact=None):
 
 def load(path, run=None, impact=None):
     """Read and parse a distribution file (YAML); one-line HeadneckError naming the file."""
-    try:
-        with open(path, encoding='utf-8') as stream:
-            tree = yaml.safe_load(stream)
-    except (OSError, UnicodeDecodeError) as error:
-        reason = getattr(error, 'strerror', None) or str(error)
-        raise HeadneckError(f'cannot read distribution file {path}: {reason}') from None
-    except yaml.YAMLError as error:
-        raise HeadneckError(f'distribution file {path} is not valid YAML: '
-                            f'{str(error).splitlines()[0]}') from None
-    return parse(tree, str(path), run, impact)
+    return parse(param_files.read_yaml(path, 'distribution file'), str(path), run, impact)
 
 
 def unit_samples(n, dims, seed, sampling='random'):
