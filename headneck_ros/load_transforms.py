@@ -26,7 +26,7 @@ import math
 from numba import njit
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')
 def inputs(pieces, t, left, order, out):
     """
     Fill out[c, k] with the transforms of every input channel about t (loads.py pieces).

@@ -34,12 +34,11 @@ import functools
 
 from headneck_ros import loads as loads_mod
 from headneck_ros.load_transforms import inputs
-from headneck_ros.transforms import (P_ACTIVE_DAMPING, P_ACTIVE_STIFFNESS,
-                                     P_AXIS_ANGLE, P_DAMPING, P_GRAVITY, P_HEAD_COM,
-                                     P_HEAD_INERTIA, P_HEAD_MASS, P_NECK_INERTIA, P_NECK_LENGTH,
-                                     P_NECK_MASS, P_PUBLISHED, P_REST, P_ROM_MAX, P_ROM_MIN,
-                                     P_ROM_MOMENT, P_ROM_RATE, P_SIZE, P_STIFFNESS,
-                                     P_TOTAL_MASS)
+from headneck_ros.transforms import (P_ACTIVE_DAMPING, P_ACTIVE_STIFFNESS, P_AXIS_ANGLE,
+                                     P_DAMPING, P_GRAVITY, P_HEAD_COM, P_HEAD_INERTIA,
+                                     P_HEAD_MASS, P_NECK_INERTIA, P_NECK_LENGTH, P_NECK_MASS,
+                                     P_PUBLISHED, P_REST, P_ROM_MAX, P_ROM_MIN, P_ROM_MOMENT,
+                                     P_ROM_RATE, P_SIZE, P_STIFFNESS, P_TOTAL_MASS)
 from numba import njit
 import numpy as np
 
@@ -145,7 +144,7 @@ def joint_torques(q, u, p, activation=0.0):
     q, u = np.asarray(q, dtype=float), np.asarray(u, dtype=float)
     out = np.empty(np.broadcast_shapes(q.shape, u.shape))
     act = np.broadcast_to(np.asarray(activation, dtype=float), out.shape[:-1])
-    _joint_torques(q.reshape(-1, 3), u.reshape(-1, 3), act.reshape(-1), *_joint_args(p),
+    _joint_torques(q.reshape(-1, 3), u.reshape(-1, 3), act.reshape(-1), 0, *_joint_args(p),
                    out.reshape(-1, 3))
     return out
 
@@ -159,13 +158,15 @@ def _joint_args(p):
 
 
 @njit(cache=True)
-def _joint_torques(q, u, act, k, d, q0, k_a, d_a, q_min, q_max, a_rom, b_rom, out):
-    # Rows of joint_torques. The parameters come as arguments, not as P_* globals: numba would
-    # freeze those into this file's cache.
+def _joint_torques(q, u, act, first, k, d, q0, k_a, d_a, q_min, q_max, a_rom, b_rom, out):
+    # Rows of joint_torques, its columns from ``first`` on (those before: NaN). The parameters
+    # come as arguments, not as P_* globals: numba would freeze those into this file's cache.
     for i in range(q.shape[0]):
-        for j in range(3):
+        for j in range(first):
+            out[i, j] = np.nan
+        for j in range(first, 3):
             out[i, j] = -k[j] * (q[i, j] - q0[j]) - d[j] * u[i, j]
-        for j in range(2):
+        for j in range(first, 2):
             if act[i] != 0.0:
                 out[i, j] -= act[i] * (k_a[j] * (q[i, j] - q0[j]) + d_a[j] * u[i, j])
             if a_rom[j] != 0.0:
@@ -260,14 +261,15 @@ def outputs(x, du, t, p, compiled):
     neck = np.empty((n, 3))
     _outputs(x, du, t, compiled.pieces, compiled.points, compiled.n_channels,
              loads_mod.ACTIVATION, loads_mod.FIRST_POINT, p[P_NECK_LENGTH], p[P_HEAD_COM],
-             p[P_AXIS_ANGLE], p[P_HEAD_MASS], p[P_GRAVITY], effort, kin, neck, *_joint_args(p))
+             p[P_AXIS_ANGLE], p[P_HEAD_MASS], p[P_GRAVITY], effort, kin, neck, 0,
+             *_joint_args(p))
     return effort, kin, neck
 
 
 @njit(cache=True)
 def _outputs(x, du, t, pieces, points, n_channels, channel, first, length, h, alpha, m_h, g,
-             effort, kin, neck, *joint):
-    # ``joint`` is _joint_args(p), passed on to _joint_torques whatever it holds.
+             effort, kin, neck, first_joint, *joint):
+    # ``joint``: _joint_args(p) for _joint_torques; ``first_joint`` 1: the sweep's (head only).
     q, u = x[:, :3], x[:, 3:]
     n, n_pts = t.shape[0], points.shape[0]
     act = np.zeros(n)
@@ -289,7 +291,7 @@ def _outputs(x, du, t, pieces, points, n_channels, channel, first, length, h, al
                     fx, fz = fx * c_th + fz * s_th, -fx * s_th + fz * c_th
                 force[i, 0] += fx
                 force[i, 1] += fz
-    _joint_torques(q, u, act, *joint, effort)
+    _joint_torques(q, u, act, first_joint, *joint, effort)
     _head_kinematics(q, u, du, trig, length, h, alpha, kin)
     _neck_loads(trig, kin, force, effort, m_h, g, neck)
 

@@ -250,42 +250,58 @@ def _measure_above(t, a, n, level):
 
 
 @njit(cache=True, nogil=True)
+def _parabola_crossing(t, a, n, first, i, level):
+    """
+    Return (x, |c|) of the parabola through samples first..first+2, c its curvature.
+
+    x is where it reaches ``level`` in [t_i, t_i+1]; (NaN, NaN) where it does not there or it
+    spans a jump.
+    """
+    if first < 0 or first + 2 >= n:
+        return math.nan, math.nan
+    t0, t1, t2 = t[first], t[first + 1], t[first + 2]
+    if t1 - t0 <= JUMP_GAP or t2 - t1 <= JUMP_GAP:
+        return math.nan, math.nan
+    y0, y1, y2 = a[first], a[first + 1], a[first + 2]
+    d0, d1 = (y1 - y0) / (t1 - t0), (y2 - y1) / (t2 - t1)
+    curv = (d1 - d0) / (t2 - t0)
+    # y = y0 + d0 (x - t0) + curv (x - t0) (x - t1) = level; in powers of s = x - t_i:
+    # c2 s^2 + c1 s + c0.
+    ti = t[i]
+    u0, u1 = ti - t0, ti - t1
+    c1 = d0 + curv * (u0 + u1)
+    c0 = y0 + d0 * u0 + curv * u0 * u1 - level
+    if curv != 0.0:
+        r1, r2 = _roots(curv, c1, c0)
+    else:
+        r1, r2 = math.nan, (-c0 / c1 if c1 != 0.0 else math.nan)
+    h = t[i + 1] - ti
+    for r in (r1, r2):
+        if r >= 0.0 and r <= h:
+            return ti + r, abs(curv)
+    return math.nan, math.nan
+
+
+@njit(cache=True, nogil=True)
 def _crossing(t, a, n, i, level):
     """
     Return where a reaches ``level`` in [t_i, t_i+1], by the parabolas through its neighbours.
 
     The mean of the crossings of the parabolas through (i-1, i, i+1) and (i, i+1, i+2) that
-    fall in the interval (not across a jump); the linear one where neither does.
+    fall in the interval (not across a jump); the linear one where neither does. Where one
+    parabola bends more than twice as much as the other, the other's alone: a = |(a_x, a_z)|
+    has a corner where the vector passes near zero, and a parabola through it misplaces a
+    crossing beside it (by microseconds at the foot of a 3 ms pulse: a3ms a percent off).
     """
-    total = 0.0
-    count = 0
-    for first in (i - 1, i):
-        if first < 0 or first + 2 >= n:
-            continue
-        t0, t1, t2 = t[first], t[first + 1], t[first + 2]
-        if t1 - t0 <= JUMP_GAP or t2 - t1 <= JUMP_GAP:
-            continue
-        y0, y1, y2 = a[first], a[first + 1], a[first + 2]
-        d0, d1 = (y1 - y0) / (t1 - t0), (y2 - y1) / (t2 - t1)
-        curv = (d1 - d0) / (t2 - t0)
-        # y = y0 + d0 (x - t0) + curv (x - t0) (x - t1) = level, with x - t_i = s.
-        ti = t[i]
-        # In powers of s = x - ti: c2 s^2 + c1 s + c0.
-        u0, u1 = ti - t0, ti - t1
-        c2 = curv
-        c1 = d0 + curv * (u0 + u1)
-        c0 = y0 + d0 * u0 + curv * u0 * u1 - level
-        r1, r2 = _roots(c2, c1, c0) if c2 != 0.0 else (math.nan, -c0 / c1 if c1 != 0.0
-                                                       else math.nan)
-        h = t[i + 1] - ti
-        for r in (r1, r2):
-            if r >= 0.0 and r <= h:
-                total += ti + r
-                count += 1
-                break
-    if count == 0:
+    left, bend_left = _parabola_crossing(t, a, n, i - 1, i, level)
+    right, bend_right = _parabola_crossing(t, a, n, i, i, level)
+    if math.isnan(left) and math.isnan(right):
         return t[i] + (t[i + 1] - t[i]) * (level - a[i]) / (a[i + 1] - a[i])
-    return total / count
+    if math.isnan(left) or bend_left > 2.0 * bend_right:
+        return right
+    if math.isnan(right) or bend_right > 2.0 * bend_left:
+        return left
+    return 0.5 * (left + right)
 
 
 @njit(cache=True, nogil=True)

@@ -45,8 +45,13 @@ from headneck_ros.run_metrics import METRIC_KEYS
 from headneck_ros.sweep_batch import build_batch, reference_case
 import numpy as np
 
-TOLERANCE = 1e-8
-"""The sweep's default DTM tolerance (order 11); README "Sweeps" gives its metric error."""
+TOLERANCE = 1e-6
+"""
+The sweep's default DTM tolerance (order 8); README "Sweeps" gives its metric error.
+
+The metrics' error is that of reading them from a few samples a step (about 1e-4, the same
+at 1e-8 and 1e-12: bench/sweeps.py), not the tolerance's; order 8 costs a third less than 11.
+"""
 
 T_END = 0.3
 """s: the default end of every run."""

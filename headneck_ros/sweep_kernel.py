@@ -187,6 +187,8 @@ def signals(gt, gx, ga, m, p, pieces, points, layout, consts, sig):
     """
     Fill sig[:, :m] with the signals the metrics read at the samples (model.outputs' formulas).
 
+    Of the joint torques only the head's is computed: the neck moment is its negative.
+
     Rows: xi, psi, chi, head_omega, head_alpha, |a| in g, neck_shear, neck_axial,
     neck_moment, N(t) of Nij.
     """
@@ -196,7 +198,7 @@ def signals(gt, gx, ga, m, p, pieces, points, layout, consts, sig):
     lk = layout
     model._outputs(gx[:m], ga[:m], gt[:m, 0], pieces, points, 4 + 3 * points.shape[0],
                    lk[L_ACT], lk[L_FIRST], p[lk[L_LENGTH]], p[lk[L_COM]], p[lk[L_ALPHA]],
-                   p[lk[L_MASS]], p[lk[L_G]], effort, kin, neck,
+                   p[lk[L_MASS]], p[lk[L_G]], effort, kin, neck, 1,
                    p[lk[L_K]:lk[L_K] + 3], p[lk[L_D]:lk[L_D] + 3], p[lk[L_REST]:lk[L_REST] + 3],
                    p[lk[L_KA]:lk[L_KA] + 2], p[lk[L_DA]:lk[L_DA] + 2],
                    p[lk[L_ROM_MIN]:lk[L_ROM_MIN] + 2], p[lk[L_ROM_MAX]:lk[L_ROM_MAX] + 2],

@@ -21,7 +21,8 @@ The definitions are those of :mod:`headneck_ros.metrics` and :mod:`headneck_ros.
 piecewise-linear reading of the reference would be a few 1e-3 off; these functions read the
 same samples to higher order instead:
 
-- a signed peak is refined by the parabola through the largest sample and its neighbours;
+- a signed peak is the larger in magnitude of the largest and the smallest sample, each
+  refined by the parabola through it and its neighbours;
 - HIC (in :mod:`headneck_ros.sweep_acceleration`, as a3ms) integrates |a| by piecewise
   quadratics (the mean of the two parabolas through each interval's neighbours, fourth order)
   and refines the best pair of samples with the closed forms of :func:`headneck_ros.metrics.hic`
@@ -77,25 +78,36 @@ def _parabola_peak(t0, y0, t1, y1, t2, y2):
 
 
 @njit(cache=True, nogil=True)
-def signed_peak(t, y, n):
-    """
-    Return the value of largest magnitude of y[:n] with its sign, refined between samples.
-
-    The largest |sample| and its neighbours (when not across a jump) give a parabola; its
-    vertex is taken when it lies between the neighbours and is larger. NaN for n = 0.
-    """
-    if n == 0:
-        return math.nan
-    j = 0
-    for i in range(1, n):
-        if abs(y[i]) > abs(y[j]):
-            j = i
+def _refined(t, y, n, j):
+    """Return y[j], or the vertex of the parabola through it and its neighbours if further out."""
     best = y[j]
     if 0 < j < n - 1 and t[j] - t[j - 1] > JUMP_GAP and t[j + 1] - t[j] > JUMP_GAP:
         _, v = _parabola_peak(t[j - 1], y[j - 1], t[j], y[j], t[j + 1], y[j + 1])
         if abs(v) > abs(best) and v * best > 0.0:
             best = v
     return best
+
+
+@njit(cache=True, nogil=True)
+def signed_peak(t, y, n):
+    """
+    Return the value of largest magnitude of y[:n] with its sign, refined between samples.
+
+    The largest and the smallest sample are each refined by the parabola through them and
+    their neighbours (when not across a jump; its vertex when it lies between the neighbours
+    and is further from zero); the one of larger magnitude is the peak. Both, as a maximum and
+    a minimum of nearly equal magnitude are told apart only by the refinement. NaN for n = 0.
+    """
+    if n == 0:
+        return math.nan
+    hi = lo = 0
+    for i in range(1, n):
+        if y[i] > y[hi]:
+            hi = i
+        if y[i] < y[lo]:
+            lo = i
+    top, bottom = _refined(t, y, n, hi), _refined(t, y, n, lo)
+    return top if abs(top) >= abs(bottom) else bottom
 
 
 @njit(cache=True, nogil=True)

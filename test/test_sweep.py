@@ -25,7 +25,7 @@ import argparse
 import math
 
 from headneck_ros import dtm, loads, model, params, run_keys, sweep_batch, sweep_engine
-from headneck_ros import sweep_kernel, sweep_spec
+from headneck_ros import sweep_kernel, sweep_metrics, sweep_spec
 from headneck_ros.commands import sweep as sweep_command
 from headneck_ros.errors import HeadneckError
 from headneck_ros.run_metrics import dense_metrics, METRIC_KEYS
@@ -200,6 +200,36 @@ def test_kernel_metrics_equal_the_reference_per_sample():
         ref = dense_metrics(case.run, case.loads(), sweep_engine.T_END).values
         for key in METRIC_KEYS:
             assert frame[key][i] == pytest.approx(ref[key], rel=1e-3, abs=1e-9), (i, key)
+
+
+def test_signed_peak_tells_a_maximum_from_a_minimum_by_their_refined_values():
+    # The largest |sample| is the minimum -0.95, but the maximum between the samples 0.9, 0.9
+    # is 1.0125 (the parabola through them and 0): the refined maximum is the peak.
+    t = np.linspace(0.0, 0.6, 7)
+    y = np.array([0.0, 0.9, 0.9, 0.0, -0.95, 0.0, 0.0])
+    assert sweep_metrics.signed_peak(t, y, 7) == pytest.approx(1.0125, rel=1e-12)
+    assert sweep_metrics.signed_peak(t, -y, 7) == pytest.approx(-1.0125, rel=1e-12)
+
+
+def test_a3ms_at_the_foot_of_a_short_pulse():
+    """
+    A 3.1 ms pulse: the a3ms level is at its foot, beside the corner of |a| after it.
+
+    The parabola through that corner placed a crossing 4 us off: a3ms was 1.5 % low with
+    three samples a step (the crossings of the parabola bending less are used there now).
+    """
+    row = {'model.head_mass': 4.593, 'impact.force_x': 1155.03, 'impact.force_z': 365.55,
+           'impact.duration': 0.0031282, 'impact.point_r': -0.0093267}
+    columns = {key: np.array([value]) for key, value in row.items()}
+    case = sweep_batch.reference_case(row, params.from_flat({'solver.tolerance': 1e-12}))
+    ref = dense_metrics(case.run, case.loads(), sweep_engine.T_END).values['a3ms']
+    batch = sweep_batch.build_batch(columns, 1, sweep_batch.reference_case(
+        {}, params.from_flat({'solver.tolerance': sweep_engine.TOLERANCE}),
+        sweep_spec.default_impact()))
+    for per_step in (3, 4):
+        outcome, _, metrics = sweep_engine.run_chunk(batch, sweep_engine.T_END, per_step)
+        assert outcome[0] == sweep_kernel.SUCCESS
+        assert metrics[0, METRIC_KEYS.index('a3ms')] == pytest.approx(ref, rel=2.5e-3)
 
 
 # --------------------------------------------------------------------------------------------
