@@ -21,7 +21,7 @@ the COM height); every trajectory runs 0.3 s with its impact.
 
 - **ours**: headneck_ros.sweep_engine.run, the whole sweep as a user runs it (draw, the batch
   arrays, the compiled batch kernel on one thread per core, the 15 metrics of every row, the
-  DataFrame), at the sweep tolerance (default 1e-8).
+  DataFrame), at the sweep tolerance (default 1e-6).
 - **heyoka**: heyoka.py's ``ensemble_propagate_grid`` of the same trajectories (the same drawn
   rows, the model of DESIGN.md sections 2 and 6 with the range-of-motion stops, every varied
   quantity a runtime parameter so that one compiled integrator serves all rows), states on a

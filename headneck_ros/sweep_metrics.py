@@ -144,20 +144,14 @@ def _osc_state(k, c, d0, v0, u0, u1, u2, tau):
 
 
 @njit(cache=True, nogil=True)
-def _curvature(t, y, n, i):
-    """Return the mean second-order coefficient of the parabolas through interval i's sides."""
-    total = 0.0
-    count = 0
-    for first in (i - 1, i):
-        if first < 0 or first + 2 >= n:
-            continue
-        h0, h1 = t[first + 1] - t[first], t[first + 2] - t[first + 1]
-        if h0 <= JUMP_GAP or h1 <= JUMP_GAP:
-            continue
-        total += ((y[first + 2] - y[first + 1]) / h1 - (y[first + 1] - y[first]) / h0) \
-            / (h0 + h1)
-        count += 1
-    return total / count if count else 0.0
+def _parabola_curvature(t, y, n, first):
+    """Return the leading coefficient of the parabola through samples first..first+2 (or NaN)."""
+    if first < 0 or first + 2 >= n:
+        return math.nan
+    h0, h1 = t[first + 1] - t[first], t[first + 2] - t[first + 1]
+    if h0 <= JUMP_GAP or h1 <= JUMP_GAP:
+        return math.nan
+    return ((y[first + 2] - y[first + 1]) / h1 - (y[first + 1] - y[first]) / h0) / (h0 + h1)
 
 
 @njit(cache=True, nogil=True)
@@ -180,13 +174,23 @@ def damage(t, alpha, n, k, a1, beta):
     peak = 0.0
     last_h = -1.0
     p11 = p12 = p21 = p22 = 0.0
+    # The curvature of the parabola through samples i-1..i+1 (each serves two intervals).
+    left = _parabola_curvature(t, alpha, n, -1)
     for i in range(n - 1):
+        right = _parabola_curvature(t, alpha, n, i)
+        # The mean of the curvatures of the interval's two parabolas (0 with none).
+        u2 = 0.0
+        if not (math.isnan(left) and math.isnan(right)):
+            u2 = right if math.isnan(left) else left if math.isnan(right) \
+                else 0.5 * (left + right)
+        left = right
         h_all = t[i + 1] - t[i]
         if h_all <= 0.0:
             continue
+        if h_all <= JUMP_GAP:
+            u2 = 0.0
         pieces = 1 if h_all <= max_h else int(math.ceil(h_all / max_h))
         h = h_all / pieces
-        u2 = _curvature(t, alpha, n, i) if h_all > JUMP_GAP else 0.0
         u1 = (alpha[i + 1] - alpha[i]) / h_all - u2 * h_all
         # The intervals of one DTM step differ by the rounding of their ends only: their
         # transition is computed once (an error of 1e-13 h in its interval, far below the
