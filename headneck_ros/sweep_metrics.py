@@ -101,11 +101,13 @@ def signed_peak(t, y, n):
     if n == 0:
         return math.nan
     hi = lo = 0
+    top = bottom = y[0]
     for i in range(1, n):
-        if y[i] > y[hi]:
-            hi = i
-        if y[i] < y[lo]:
-            lo = i
+        v = y[i]
+        if v > top:
+            top, hi = v, i
+        elif v < bottom:
+            bottom, lo = v, i
     top, bottom = _refined(t, y, n, hi), _refined(t, y, n, lo)
     return top if abs(top) >= abs(bottom) else bottom
 
