@@ -152,21 +152,27 @@ def _segment_of(t, n, time, start):
 
 
 @njit(cache=True, nogil=True)
-def _hic_start(t, a, big_f, n, i, limit, window, best, bi, bj):
+def _hic_start(t, a, big_f, n, i, limit, window, reach, best, bi, bj):
     """
     Best (HIC, i, j) of the pairs starting at sample i against (best, bi, bj) (:func:`hic`).
 
     A pair can beat ``best`` only if I^5 > best^2 d^3 (HIC^2 = I^5 / d^3): tested by
-    products, with a margin far above their rounding, before the value itself.
+    products, with a margin far above their rounding, before the value itself. ``reach``
+    bounds I over the window: once reach^5 <= best^2 d^3, no later end (a longer d) can beat
+    it, the window of exactly W included.
     """
     ti, fi = t[i], big_f[i]
     beat = best * best * (1.0 - 1e-9)
+    reach5 = reach * reach * reach * reach * reach
     j = i + 1
     while j < n and t[j] - ti <= limit:
         d, integral = t[j] - ti, big_f[j] - fi
+        d3 = d * d * d
+        if reach5 <= beat * d3:
+            return best, bi, bj
         if integral > 0.0 and d > 0.0:
             i2 = integral * integral
-            if i2 * i2 * integral > beat * (d * d * d):
+            if i2 * i2 * integral > beat * d3:
                 v = _hic_value(d, integral)
                 if v > best:
                     best, bi, bj = v, i, j
@@ -188,9 +194,11 @@ def hic(t, a, big_f, n, window, floor=0.0):
     """
     HIC of |a| (g) on t[:n] with window <= ``window``: pairs of samples, then refinement.
 
-    ``big_f`` is :func:`cumulative_integral` of a. The pairs of a start sample are visited
-    only if its bound W max(a over the window)^2.5 (a sliding maximum) reaches the best so far,
-    the start of the largest bound first; windows of exactly W (t2 = t1 + W) are included.
+    ``big_f`` is :func:`cumulative_integral` of a. The pairs of a start sample i are visited
+    only if its bound reaches the best so far, the start of the largest bound first; windows
+    of exactly W (t2 = t1 + W) are included. With A the largest a and I_W the largest F - F_i
+    over the window (sliding maxima), a pair has I <= I_W and I/d <= A: HIC = I (I/d)^1.5 <=
+    I_W A^1.5 bounds a start, and I_W^2.5 / d^1.5 the ends after d (:func:`_hic_start`).
     The best pair is refined with its ends free in the neighbouring segments
     (:func:`_refine_pair`). ``floor`` is a value known to be reached (HIC15 for HIC36: its
     windows are among HIC36's).
@@ -199,10 +207,12 @@ def hic(t, a, big_f, n, window, floor=0.0):
         return floor
     limit = window * (1.0 + _WINDOW_SLACK)
     bound = np.empty(n)
-    # Sliding maximum of a over samples i .. J(i), J(i) the first sample past t_i + W (a bound
-    # of a over the window: the interpolation is linear), by a monotone deque.
+    reach = np.empty(n)
+    # Sliding maxima of a and F over samples i .. J(i), J(i) the first sample past t_i + W
+    # (bounds over the window: the interpolation is linear), by two monotone deques.
     dq = np.empty(n, dtype=np.int64)
-    head = tail = 0
+    df = np.empty(n, dtype=np.int64)
+    head = tail = f_head = f_tail = 0
     j = -1
     for i in range(n):
         while j < n - 1 and (j < i or t[j] - t[i] <= limit):
@@ -211,10 +221,17 @@ def hic(t, a, big_f, n, window, floor=0.0):
                 tail -= 1
             dq[tail] = j
             tail += 1
+            while f_tail > f_head and big_f[df[f_tail - 1]] <= big_f[j]:
+                f_tail -= 1
+            df[f_tail] = j
+            f_tail += 1
         while dq[head] < i:
             head += 1
+        while df[f_head] < i:
+            f_head += 1
         m = a[dq[head]]
-        bound[i] = min(limit, t[n - 1] - t[i]) * m * m * math.sqrt(m)
+        reach[i] = max(big_f[df[f_head]] - big_f[i], 0.0)
+        bound[i] = reach[i] * m * math.sqrt(m)
     # The start of the largest bound first (it sets a high best at once), then every other
     # start whose bound reaches the best so far, in sample order: no sort.
     top = 0
@@ -226,7 +243,7 @@ def hic(t, a, big_f, n, window, floor=0.0):
         i = top if r < 0 else r
         if (r >= 0 and i == top) or bound[i] < best * (1.0 - 1e-9) or bound[i] == 0.0:
             continue
-        best, bi, bj = _hic_start(t, a, big_f, n, i, limit, window, best, bi, bj)
+        best, bi, bj = _hic_start(t, a, big_f, n, i, limit, window, reach[i], best, bi, bj)
     if bi < 0:
         return best
     for p in range(max(bi - 2, 0), min(bi + 2, n - 1)):
@@ -305,10 +322,15 @@ def _crossing(t, a, n, i, level):
 
 
 @njit(cache=True, nogil=True)
-def _measure_above_smooth(t, a, n, level):
-    """Return the measure of {a >= level}, the crossings located by :func:`_crossing`."""
+def _measure_above_smooth(t, a, n, level, segments, count):
+    """
+    Return the measure of {a >= level}, the crossings located by :func:`_crossing`.
+
+    Over the segments ``segments[:count]`` (in order): those that reach the level.
+    """
     total = 0.0
-    for i in range(n - 1):
+    for r in range(count):
+        i = segments[r]
         lo, hi = min(a[i], a[i + 1]), max(a[i], a[i + 1])
         h = t[i + 1] - t[i]
         if level <= lo:
@@ -363,18 +385,25 @@ def a3ms(t, a, n, duration):
             hi = mid
         if hi - lo <= 1e-13 * hi:
             break
-    # Secant on the smooth measure, from the linear answer.
+    # Secant on the smooth measure, from the linear answer, over the segments reaching half of
+    # it (the others add nothing at the levels tried: a step below half of it ends the search).
+    floor = 0.5 * lo
+    count = 0
+    for i in range(n - 1):
+        if max(a[i], a[i + 1]) > floor:
+            active[count] = i
+            count += 1
     x0, x1 = lo, lo * (1.0 - 1e-3)
-    f0 = _measure_above_smooth(t, a, n, x0) - target
-    f1 = _measure_above_smooth(t, a, n, x1) - target
+    f0 = _measure_above_smooth(t, a, n, x0, active, count) - target
+    f1 = _measure_above_smooth(t, a, n, x1, active, count) - target
     for _ in range(4):
         if f1 == f0:
             break
         x2 = x1 - f1 * (x1 - x0) / (f1 - f0)
-        if not (x2 > 0.0 and x2 < top):
+        if not (x2 > floor and x2 < top):
             break
         x0, f0 = x1, f1
-        x1, f1 = x2, _measure_above_smooth(t, a, n, x2) - target
+        x1, f1 = x2, _measure_above_smooth(t, a, n, x2, active, count) - target
         if abs(x1 - x0) <= 1e-12 * x1:
             break
     return x1 if abs(f1) < abs(f0) or f1 == f0 else x0
