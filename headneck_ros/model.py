@@ -256,9 +256,7 @@ def outputs(x, du, t, p, compiled):
     +), tau_psi the joint torque on psi (column 1 of the joint torques).
     """
     n = x.shape[0]
-    effort = np.empty((n, 3))
-    kin = np.empty((n, 6))
-    neck = np.empty((n, 3))
+    effort, kin, neck = np.empty((n, 3)), np.empty((n, 6)), np.empty((n, 3))
     _outputs(x, du, t, compiled.pieces, compiled.points, compiled.n_channels,
              loads_mod.ACTIVATION, loads_mod.FIRST_POINT, p[P_NECK_LENGTH], p[P_HEAD_COM],
              p[P_AXIS_ANGLE], p[P_HEAD_MASS], p[P_GRAVITY], effort, kin, neck, 0,
@@ -274,14 +272,16 @@ def _outputs(x, du, t, pieces, points, n_channels, channel, first, length, h, al
     n, n_pts = t.shape[0], points.shape[0]
     act = np.zeros(n)
     force = np.zeros((n, 2))
-    # sin and cos of xi and th = xi + psi, once for the three passes below.
-    trig = np.empty((n, 4))
+    trig = np.empty((n, 4))  # sin and cos of xi and th = xi + psi, for the passes below
     _trig(q, trig)
     if n_pts > 0 or (pieces[:, 0] == channel).any():
-        # The activation and the point forces at each instant: the order-0 transforms of the
-        # inputs; head-frame forces turned to world axes as in generalized_loads.
+        # The activation and the point forces at each instant in the pieces' span (0 outside):
+        # their order-0 transforms; head-frame forces turned to world axes (generalized_loads).
         values = np.empty((n_channels, 1))
+        lo, hi = (pieces[:, 1].min(), pieces[:, 2].max()) if pieces.shape[0] else (1.0, 0.0)
         for i in range(n):
+            if not lo <= t[i] < hi:
+                continue
             inputs(pieces, t[i], False, 0, values)
             act[i] = values[channel, 0]
             s_th, c_th = trig[i, 2], trig[i, 3]
