@@ -31,10 +31,11 @@ the COM height); every trajectory runs 0.3 s with its impact.
 The kernel's CPU time per trajectory (one thread) is printed too: on a shared machine it says
 what idle cores would give. Each figure is the median of ``--repeats`` timed runs (after a
 warm-up of each), with the spread (min-max); both run in the same process one after the other,
-alternating. The agreement of heyoka's states with the DTM's (solvers.solve at the same
-tolerance) is printed for a few rows, and the metric error of the sweep tolerance: the largest
-relative difference of every metric from run_metrics.dense_metrics at tol 1e-12 over
-``--check`` rows. Last line: ``traj_per_s=<ours> ratio_to_heyoka_ensemble=<ours / heyoka,
+alternating, each after a pause of ``--pause`` s (heyoka's worker threads stay busy for a while
+after its runs: without it, ours measured right after heyoka's read 5-10% low). The agreement
+of heyoka's states with the DTM's (solvers.solve at the same tolerance) is printed for a few
+rows, and the metric error of the sweep tolerance: the largest relative difference of every
+metric from run_metrics.dense_metrics at tol 1e-12 over ``--check`` rows. Last line: ``traj_per_s=<ours> ratio_to_heyoka_ensemble=<ours / heyoka,
 trajectories per second>``.
 Targets: >= 20 000 trajectories/s on the 2-core machine, ratio >= 1.
 """
@@ -155,6 +156,8 @@ def main(argv=None):
     parser.add_argument('--check', type=int, default=20,
                         help='rows whose metrics are compared with tol 1e-12')
     parser.add_argument('--seed', type=int, default=0)
+    parser.add_argument('--pause', type=float, default=2.0,
+                        help='s of sleep before each timed run (not timed)')
     args = parser.parse_args(argv)
     n = args.trajectories
     cores = os.cpu_count()
@@ -185,6 +188,9 @@ def main(argv=None):
     times = {key: [] for key in timers}
     for r in range(args.repeats):
         for key in (list(timers) if r % 2 == 0 else list(timers)[::-1]):
+            # heyoka's TBB worker threads keep the cores busy for a while after a parallel
+            # call: a run started at once after one shares the cores with them.
+            time.sleep(args.pause)
             start = time.perf_counter()
             timers[key]()
             times[key].append(time.perf_counter() - start)
@@ -202,7 +208,8 @@ def main(argv=None):
         rate[key] = n / np.median(values)
         print(f'  {key:7s} {np.median(values):.3f} s [{values.min():.3f}-{values.max():.3f}] '
               f'-> {rate[key]:.0f} traj/s [{n / values.max():.0f}-{n / values.min():.0f}]'
-              + ('  (with the 15 metrics)' if key == 'ours' else '  (states only)'))
+              + ('  (with the 15 metrics)' if key == 'ours' else '  (states only)')
+              + '; runs: ' + ' '.join(f'{n / v:.0f}' for v in values))
     print(f'  kernel CPU time {per_traj * 1e6:.0f} us per trajectory (one thread, '
           f'{len(part)} rows, metrics included): {cores / per_traj:.0f} traj/s on {cores} idle '
           'cores')
