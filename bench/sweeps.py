@@ -31,12 +31,12 @@ the COM height); every trajectory runs 0.3 s with its impact.
 The kernel's CPU time per trajectory (one thread) is printed too: on a shared machine it says
 what idle cores would give. Each figure is the median of ``--repeats`` timed runs (after a
 warm-up of each), with the spread (min-max); both run in the same process one after the other,
-alternating, each after a pause of ``--pause`` s (heyoka's worker threads stay busy for a while
-after its runs: without it, ours measured right after heyoka's read 5-10% low). The agreement
+alternating, each after a pause of ``--pause`` s and a short untimed run of the same (the first
+run after the other's long one reads low: ours by up to 40 % right after heyoka's). The agreement
 of heyoka's states with the DTM's (solvers.solve at the same tolerance) is printed for a few
 rows, and the metric error of the sweep tolerance: the largest relative difference of every
-metric from run_metrics.dense_metrics at tol 1e-12 over ``--check`` rows. Last line: ``traj_per_s=<ours> ratio_to_heyoka_ensemble=<ours / heyoka,
-trajectories per second>``.
+metric from run_metrics.dense_metrics at tol 1e-12 over ``--check`` rows. Last line:
+``traj_per_s=<ours> ratio_to_heyoka_ensemble=<ours / heyoka, trajectories per second>``.
 Targets: >= 20 000 trajectories/s on the 2-core machine, ratio >= 1.
 """
 
@@ -164,18 +164,21 @@ def main(argv=None):
     spec, case, columns, batch = _batch(n, args.seed, args.tol)
     run = params.from_flat({'solver.tolerance': args.tol})
 
-    def ours():
-        return sweep_engine.run(spec, n, args.seed, run_params=run, t_end=T_END,
+    def ours(rows=n):
+        return sweep_engine.run(spec, rows, args.seed, run_params=run, t_end=T_END,
                                 tolerance=args.tol)
 
     frame = ours()   # warm-up: numba loads the kernel
     timers = {'ours': ours}
+    # A short untimed run of the same before each timed one.
+    warm = {'ours': lambda: ours(min(n, 2000))}
     grid = solvers.sample_times(T_END, GRID_RATE)
     if hy is not None:
         ta = heyoka_integrator(args.tol)
         pars = heyoka_pars(batch)
         states = heyoka_ensemble(ta, grid, batch.x0, pars[:64])  # warm-up
         timers['heyoka'] = lambda: heyoka_ensemble(ta, grid, batch.x0, pars)
+        warm['heyoka'] = lambda: heyoka_ensemble(ta, grid, batch.x0, pars[:200])
         worst_state = 0.0
         for i in range(5):
             row = {key: columns[key][i].item() if hasattr(columns[key][i], 'item')
@@ -188,9 +191,10 @@ def main(argv=None):
     times = {key: [] for key in timers}
     for r in range(args.repeats):
         for key in (list(timers) if r % 2 == 0 else list(timers)[::-1]):
-            # heyoka's TBB worker threads keep the cores busy for a while after a parallel
-            # call: a run started at once after one shares the cores with them.
+            # The first run after the other's long one reads low (ours by up to 40 %, right
+            # after heyoka's 35 s): a pause, then a short untimed run of the same.
             time.sleep(args.pause)
+            warm[key]()
             start = time.perf_counter()
             timers[key]()
             times[key].append(time.perf_counter() - start)
