@@ -132,10 +132,15 @@ def _batch(n, seed, tol):
     return spec, case, columns, sweep_batch.build_batch(varied, n, case)
 
 
-def metric_errors(frame, spec, rows):
-    """Return {metric: largest relative error} of the table's rows against tol 1e-12."""
+def metric_errors(frame, spec, rows, report=1e-3):
+    """
+    Return the table's errors against tol 1e-12: {metric: largest relative error}, off.
+
+    ``off`` lists (row, metric, value, reference) where the relative error exceeds ``report``.
+    """
     tight = params.from_flat({'solver.tolerance': 1e-12})
     worst = dict.fromkeys(run_metrics.METRIC_KEYS, 0.0)
+    off = []
     for i in range(rows):
         row = {key: frame[key][i].item() if hasattr(frame[key][i], 'item') else frame[key][i]
                for key in spec.keys}
@@ -143,8 +148,11 @@ def metric_errors(frame, spec, rows):
         ref = run_metrics.dense_metrics(case.run, case.loads(), T_END).values
         for key in worst:
             scale = max(abs(ref[key]), 1e-12)
-            worst[key] = max(worst[key], abs(frame[key][i] - ref[key]) / scale)
-    return worst
+            error = abs(frame[key][i] - ref[key]) / scale
+            worst[key] = max(worst[key], error)
+            if error > report:
+                off.append((i, key, frame[key][i], ref[key]))
+    return worst, off
 
 
 def main(argv=None):
@@ -218,7 +226,7 @@ def main(argv=None):
           f'{len(part)} rows, metrics included): {cores / per_traj:.0f} traj/s on {cores} idle '
           'cores')
     if args.check:
-        worst = metric_errors(frame, spec, min(args.check, n))
+        worst, _ = metric_errors(frame, spec, min(args.check, n))
         key = max(worst, key=worst.get)
         print(f'metric error of tol {args.tol:g} vs tol 1e-12 (dense_metrics), {args.check} rows: '
               f'largest {worst[key]:.1e} ({key}); ' + ', '.join(
