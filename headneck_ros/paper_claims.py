@@ -159,6 +159,13 @@ CLAIMS = (
           'section 4.1', 'impact.point_d', (0.0, 0.03, 0.06, 0.09, 0.12),
           'from the head-neck joint (0) through the head COM (h = 0.06 m) to twice as high',
           'off_centre', ('peak_head_alpha',), centre=0.06),
+    Claim('head_positioning', 'discussion', 'head-neck posture before the impact',
+          'These results show that minimal changes in the angles of the head neck arrangement '
+          'lead to a large increase in the angular acceleration of the head. This emphasizes '
+          'the significance of proper angular positioning of the head before contact or impact '
+          'with loads.', 'section 4.1', 'posture[0]', (-0.3, -0.15, 0.0, 0.15, 0.3),
+          'the neck held 17° extended to 17° flexed (run_keys posture: still, in static '
+          'equilibrium), inside its range of motion', 'significant', ('peak_head_alpha',)),
 )
 """Every claim, in the paper's order (the Fig. 9 pair, the activation pair share studies)."""
 

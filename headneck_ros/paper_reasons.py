@@ -303,6 +303,25 @@ def _noncentric(claim, study, base):
             f'back first; above it both add.')
 
 
+def _positioning(claim, study, base):
+    alpha = np.abs(study.metric('peak_head_alpha'))
+    model = base.run.model
+    arms = [(model.neck_length + model.head_with_load()[1]) * np.cos(x) for x in claim.values]
+    # The same tilts started without holding them (rest positions upright): the head falls.
+    loose = [abs(_dense(run_keys.apply({f'initial.position[{claim.key[-2]}]': v}, base.run,
+                                       base.impact, base.activation))['peak_head_alpha'])
+             for v in (claim.values[0], claim.values[-1])]
+    return (f'The forward blow at the head COM turns the neck through the height of the COM '
+            f'above its joint, (L + h) cos ξ = {_g(arms[0])}, {_g(arms[2])} and '
+            f'{_g(arms[-1])} m at ξ = {_g(claim.values[0])}, 0 and {_g(claim.values[-1])} rad: '
+            f'a tilted neck, either way, takes the blow on a shorter arm, and |α| = '
+            f'{", ".join(_g(a) for a in alpha)} rad/s² is largest upright, by a few per cent. '
+            f'The posture is held (the rest positions balance gravity and the stops). Tilted '
+            f'without that, the head falls the way it leans before the impact and |α| reads '
+            f'{_g(loose[0])} and {_g(loose[1])} rad/s² at the two ends: an artefact of the '
+            f'start, not of the posture.')
+
+
 _REASONS = {
     'fig08_force': _force, 'fig08_free': _free, 'fig09_head_load': _head_load,
     'fig09_head_mass': _head_mass, 'fig10_neck_length': _neck_length,
@@ -310,6 +329,7 @@ _REASONS = {
     'fig13_head_inertia': _head_inertia, 'fig14_neck_inertia': _neck_inertia,
     'fig15_body_mass': _body_mass, 'activation_alpha': _activation_alpha,
     'activation_risk': _activation_risk, 'noncentric_impact': _noncentric,
+    'head_positioning': _positioning,
 }
 
 

@@ -26,7 +26,12 @@ No ROS. A key is one of
   the impact off the head COM, the other one keeping its COM value: d = h' of the run, r = 0),
   ``impact.shape``, ``impact.frame``;
 - ``activation``: the neck muscle activation level u in [0, 1] over the whole run
-  (loads.Activation).
+  (loads.Activation);
+- ``posture[i]``: a held posture, joint i's initial position ``initial.position[i]`` (rad,
+  rad, m), with the rest positions ``model.rest_position`` of the joints that have a stiffness
+  set so that the joints hold the start in static equilibrium against gravity and the stops
+  (:func:`held`): the head and neck start still in that posture instead of falling from it.
+  Studies only (a sweep rejects it).
 
 :func:`apply` turns ``{key: value}`` into a :class:`Case` (run, impact, activation) whose
 :meth:`Case.loads` are what the solver takes. Every value is checked by the rule of what it
@@ -38,8 +43,9 @@ from dataclasses import replace
 import re
 from typing import NamedTuple
 
-from headneck_ros import loads, params
+from headneck_ros import loads, model, params
 from headneck_ros.errors import HeadneckError
+import numpy as np
 
 IMPACT_KEYS = ('impact.force_x', 'impact.force_z', 'impact.moment', 'impact.duration',
                'impact.start', 'impact.point_d', 'impact.point_r', 'impact.shape',
@@ -49,13 +55,18 @@ IMPACT_KEYS = ('impact.force_x', 'impact.force_z', 'impact.moment', 'impact.dura
 ACTIVATION_KEY = 'activation'
 """The muscle activation level over the whole run, 0..1."""
 
+POSTURE = 'posture'
+"""``posture[i]``: joint i's initial position, held in equilibrium by the rest positions."""
+
 _STRING_KEYS = ('impact.shape', 'impact.frame')
 _ELEMENT = re.compile(r'^([a-z_.]+)\[(\d+)\]$')
 
 
 class Key(NamedTuple):
     """
-    A parsed key: ``kind`` 'run', 'impact' or 'activation'; ``name`` the run parameter or key.
+    A parsed key: its ``kind``, 'run', 'impact', 'activation' or 'posture'.
+
+    ``name`` is the run parameter or the key.
 
     ``index`` is the element of an array run parameter, None for a scalar.
     """
@@ -88,10 +99,14 @@ def parse_key(text):
         return Key(text, 'impact', text)
     match = _ELEMENT.match(text)
     name, index = (match.group(1), int(match.group(2))) if match else (text, None)
+    if name == POSTURE:
+        if index is None or index >= 3:
+            raise HeadneckError(f'{text}: name one joint, {POSTURE}[0] .. {POSTURE}[2]')
+        return Key(text, POSTURE, name, index)
     if name not in params.SPEC:
         raise HeadneckError(f'unknown key {text!r}: expected a run parameter (see '
                             'config/headneck.yaml; name[i] for an element of an array), '
-                            f'{", ".join(IMPACT_KEYS)} or {ACTIVATION_KEY}')
+                            f'{", ".join(IMPACT_KEYS)}, {ACTIVATION_KEY} or {POSTURE}[i]')
     rule = params.SPEC[name][1]
     if rule[0] == 'list':
         if index is None:
@@ -224,8 +239,12 @@ def apply(values, run=None, impact=None, activation=0.0):
     impact = impact if impact is not None else loads.Impact()
     keys = [(k if isinstance(k, Key) else parse_key(k), v) for k, v in values.items()]
     run_updates = [(k, v) for k, v in keys if k.kind == 'run']
-    if run_updates:
-        run = _set_run(run, run_updates)
+    posture = [(Key(f'initial.position[{k.index}]', 'run', 'initial.position', k.index), v)
+               for k, v in keys if k.kind == POSTURE]
+    if run_updates or posture:
+        run = _set_run(run, run_updates + posture)
+    if posture:
+        run = held(run)
     impact_updates = [(k, v) for k, v in keys if k.kind == 'impact']
     if impact_updates:
         impact = _set_impact(impact, impact_updates, run)
@@ -240,11 +259,30 @@ def apply(values, run=None, impact=None, activation=0.0):
     return Case(run, impact, level)
 
 
+def held(run):
+    """
+    Return ``run`` with the rest positions that hold its initial position still.
+
+    At rest the joint torques balance gravity, tau(q; q0) = G(q) (DESIGN.md section 2; the
+    stops included): tau is linear in q0, tau(q; q0) = tau(q; 0) + K q0, so
+    q0 = (G(q) - tau(q; 0)) / K for every joint with K > 0 (the others keep theirs).
+    """
+    q = np.array(run.initial.position, dtype=float)
+    p = model.kernel_parameters(replace(run.model, rest_position=(0.0, 0.0, 0.0)))
+    need = model.gravity_terms(q, p) - model.joint_torques(q, np.zeros(3), p)
+    stiffness = np.array(run.model.stiffness, dtype=float)
+    rest = [float(need[i] / k) if k > 0.0 else run.model.rest_position[i]
+            for i, k in enumerate(stiffness)]
+    return params.from_flat({'model.rest_position': rest}, run)
+
+
 def value_of(case, key):
     """Return the value that ``key`` has in ``case`` (a point at the COM reads as h', 0)."""
     key = key if isinstance(key, Key) else parse_key(key)
     if key.kind == 'activation':
         return case.activation
+    if key.kind == POSTURE:
+        return case.run.initial.position[key.index]
     if key.kind == 'run':
         group, field = key.name.split('.', 1)
         value = getattr(getattr(case.run, group), field)

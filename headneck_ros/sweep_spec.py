@@ -162,6 +162,9 @@ def parse(tree, source='<dict>', run=None, impact=None):
             raise HeadneckError(f'{source}: {error}') from None
         if key.text == 'solver.method' and spec != 'dtm':
             raise HeadneckError(f'{where}: a sweep solves with dtm')
+        if key.kind == run_keys.POSTURE:
+            raise HeadneckError(f'{where}: a study key; a sweep sets initial.position[i] and '
+                                'model.rest_position[i]')
         out.append(_distribution(key, spec, where))
     spec = SweepSpec(tuple(out), source)
     check(spec, run, impact)

@@ -14,8 +14,9 @@
 
 """Keys of one run input (run_keys): parsing, values, and what they set."""
 
-from headneck_ros import loads, params, run_keys
+from headneck_ros import loads, params, run_keys, solvers, sweep_spec
 from headneck_ros.errors import HeadneckError
+import numpy as np
 import pytest
 
 
@@ -94,3 +95,29 @@ def test_parse_value_follows_the_rule_of_the_key():
         run_keys.parse_value('model.body_mass', 'heavy')
     with pytest.raises(HeadneckError, match='not an integer'):
         run_keys.parse_value('solver.max_steps', '10.5')
+
+
+@pytest.mark.parametrize('posture', [(0.3, 0.0), (-0.3, 0.1), (0.0, 0.0)])
+def test_a_posture_is_held_still_by_the_rest_positions(posture):
+    # Gravity and the stops against the joints: with the rest positions of run_keys.held the
+    # posture is a static equilibrium, so the run without loads does not move from it.
+    case = run_keys.apply({'posture[0]': posture[0], 'posture[1]': posture[1]},
+                          impact=loads.Impact(force=(0.0, 0.0)))
+    assert case.run.initial.position[:2] == posture
+    assert run_keys.value_of(case, 'posture[0]') == posture[0]
+    assert case.loads() == []
+    result = solvers.solve(case.run, [], t_end=0.5, rate=100.0)
+    np.testing.assert_allclose(result.x[:, :3], np.tile([*posture, 0.0], (51, 1)), atol=1e-12)
+    # Without the rest positions the tilted neck falls.
+    loose = run_keys.apply({'initial.position[0]': posture[0],
+                            'initial.position[1]': posture[1]})
+    moved = solvers.solve(loose.run, [], t_end=0.5, rate=100.0).x[:, 0] - posture[0]
+    assert np.abs(moved).max() > (1e-3 if posture != (0.0, 0.0) else 0.0)
+
+
+def test_posture_keys_are_checked_and_not_for_sweeps():
+    for text in ('posture', 'posture[3]'):
+        with pytest.raises(HeadneckError, match=r'posture\[0\] \.\. posture\[2\]'):
+            run_keys.parse_key(text)
+    with pytest.raises(HeadneckError, match='a study key'):
+        sweep_spec.parse({'parameters': {'posture[0]': {'uniform': [0.0, 0.1]}}})
