@@ -36,7 +36,8 @@ def add_arguments(parser):
     parser.add_argument('param', nargs='?', metavar='PARAM',
                         help='what to vary: a run parameter (model.body_mass; name[i] for an '
                              'element of an array, model.stiffness[0]), an impact key '
-                             f'({", ".join(run_keys.IMPACT_KEYS)}) or activation')
+                             f'({", ".join(run_keys.IMPACT_KEYS)}), activation or '
+                             'posture[i] (joint i held there before the impact)')
     parser.add_argument('--values', nargs='+', metavar='V', help='the values of PARAM')
     parser.add_argument('--paper', action='store_true',
                         help="run every study of the paper's Figs 8-15 and its discussion, "
