@@ -31,8 +31,9 @@ the COM height); every trajectory runs 0.3 s with its impact.
 The kernel's CPU time per trajectory (one thread) is printed too: on a shared machine it says
 what idle cores would give. Each figure is the median of ``--repeats`` timed runs (after a
 warm-up of each), with the spread (min-max); both run in the same process one after the other,
-alternating, each after a pause of ``--pause`` s and a short untimed run of the same (the first
-run after the other's long one reads low: ours by up to 40 % right after heyoka's). The agreement
+alternating, each after a pause of ``--pause`` s and a short untimed run of the same
+(``--warm-rows``; the first run after the other's long one reads low: ``--pause 0 --warm-rows 0``
+shows it). The agreement
 of heyoka's states with the DTM's (solvers.solve at the same tolerance) is printed for a few
 rows, and the metric error of the sweep tolerance: the largest relative difference of every
 metric from run_metrics.dense_metrics at tol 1e-12 over ``--check`` rows. Last line:
@@ -166,6 +167,8 @@ def main(argv=None):
     parser.add_argument('--seed', type=int, default=0)
     parser.add_argument('--pause', type=float, default=2.0,
                         help='s of sleep before each timed run (not timed)')
+    parser.add_argument('--warm-rows', type=int, default=2000,
+                        help='rows of the untimed run before each timed one (0: none)')
     args = parser.parse_args(argv)
     n = args.trajectories
     cores = os.cpu_count()
@@ -179,14 +182,16 @@ def main(argv=None):
     frame = ours()   # warm-up: numba loads the kernel
     timers = {'ours': ours}
     # A short untimed run of the same before each timed one.
-    warm = {'ours': lambda: ours(min(n, 2000))}
+    warm = {'ours': lambda: ours(min(n, args.warm_rows)) if args.warm_rows else None}
     grid = solvers.sample_times(T_END, GRID_RATE)
     if hy is not None:
         ta = heyoka_integrator(args.tol)
         pars = heyoka_pars(batch)
         states = heyoka_ensemble(ta, grid, batch.x0, pars[:64])  # warm-up
         timers['heyoka'] = lambda: heyoka_ensemble(ta, grid, batch.x0, pars)
-        warm['heyoka'] = lambda: heyoka_ensemble(ta, grid, batch.x0, pars[:200])
+        warm['heyoka'] = lambda: heyoka_ensemble(ta, grid, batch.x0,
+                                                 pars[:args.warm_rows // 10]) \
+            if args.warm_rows else None
         worst_state = 0.0
         for i in range(5):
             row = {key: columns[key][i].item() if hasattr(columns[key][i], 'item')
