@@ -308,7 +308,8 @@ def _positioning(claim, study, base):
     model = base.run.model
     arms = [(model.neck_length + model.head_with_load()[1]) * np.cos(x) for x in claim.values]
     # The same tilts started without holding them (rest positions upright): the head falls.
-    loose = [abs(_dense(run_keys.apply({f'initial.position[{claim.key[-2]}]': v}, base.run,
+    joint = run_keys.parse_key(claim.key).index
+    loose = [abs(_dense(run_keys.apply({f'initial.position[{joint}]': v}, base.run,
                                        base.impact, base.activation))['peak_head_alpha'])
              for v in (claim.values[0], claim.values[-1])]
     return (f'The forward blow at the head COM turns the neck through the height of the COM '

@@ -31,7 +31,7 @@ holds the GIL only while it starts (``nogil``), so threads run batches side by s
 
 import math
 
-from headneck_ros import dtm, loads, model, rk4, sweep_acceleration, sweep_metrics
+from headneck_ros import dtm, loads, model, rk4, sweep_a3ms, sweep_hic, sweep_metrics
 from headneck_ros.sweep_metrics import (C_A3MS, C_BRIC, C_DAMAGE_A1, C_DAMAGE_BETA,
                                         C_DAMAGE_K, C_G0, C_HIC15, C_HIC36)
 from headneck_ros.transforms import (P_ACTIVE_DAMPING, P_ACTIVE_STIFFNESS, P_AXIS_ANGLE,
@@ -216,15 +216,15 @@ def signals(gt, gx, ga, m, p, pieces, points, layout, consts, sig):
 def reduce(t, sig, m, consts, work, out):
     """Write the metrics (METRIC_KEYS order) of the signals sig[:, :m] at t[:m] into out."""
     a = sig[5]
-    sweep_acceleration.cumulative_integral(t, a, m, work)
-    out[0] = sweep_acceleration.hic(t, a, work, m, consts[C_HIC15])
-    out[1] = sweep_acceleration.hic(t, a, work, m, consts[C_HIC36], out[0])
+    sweep_hic.cumulative_integral(t, a, m, work)
+    out[0] = sweep_hic.hic(t, a, work, m, consts[C_HIC15])
+    out[1] = sweep_hic.hic(t, a, work, m, consts[C_HIC36], out[0])
     omega = sweep_metrics.signed_peak(t, sig[3], m)
     out[2] = abs(omega) / consts[C_BRIC]
     out[3] = sweep_metrics.damage(t, sig[4], m, consts[C_DAMAGE_K], consts[C_DAMAGE_A1],
                                   consts[C_DAMAGE_BETA])
     out[4] = sweep_metrics.nij_peak(t, sig[7], sig[8], sig[9], m)
-    out[5] = sweep_acceleration.a3ms(t, a, m, consts[C_A3MS])
+    out[5] = sweep_a3ms.a3ms(t, a, m, consts[C_A3MS])
     out[6] = sweep_metrics.signed_peak(t, sig[4], m)
     out[7] = omega
     out[8] = sweep_metrics.signed_peak(t, a, m)

@@ -23,21 +23,21 @@ same samples to higher order instead:
 
 - a signed peak is the larger in magnitude of the largest and the smallest sample, each
   refined by the parabola through it and its neighbours;
-- HIC (in :mod:`headneck_ros.sweep_acceleration`, as a3ms) integrates |a| by piecewise
-  quadratics (the mean of the two parabolas through each interval's neighbours, fourth order)
-  and refines the best pair of samples with the closed forms of :func:`headneck_ros.metrics.hic`
-  (an end inside a neighbouring interval);
-- a3ms measures {|a| >= A} with the level crossings read by parabolas (bisection on the
-  level for the piecewise-linear |a|, then secant steps);
+- HIC (:mod:`headneck_ros.sweep_hic`) integrates |a| by piecewise quadratics (the mean of the
+  two parabolas through each interval's neighbours, fourth order) and refines the best pair of
+  samples with the closed forms of :func:`headneck_ros.metrics.hic` (an end inside a
+  neighbouring interval);
+- a3ms (:mod:`headneck_ros.sweep_a3ms`) measures {|a| >= A} with the level crossings read by
+  parabolas (bisection on the level for the piecewise-linear |a|, then secant steps);
 - DAMAGE solves the oscillator of :func:`headneck_ros.metrics.damage` exactly for a
   piecewise-quadratic input through the samples, its peak refined where d' changes sign;
 - Nij is the peak of N(t) = F_z/F_zc + M_y/M_yc with the intercepts of the signs at t
   (continuous, zero terms at the crossings), which is the largest of NTE, NTF, NCE and NCF.
 
 Two samples less than ``JUMP_GAP`` apart are the two sides of a load jump: no parabola and no
-interval neighbour reaches across them (sweep_acceleration reads it from here). No constant
-of headneck_ros.metrics is read as a global (numba would freeze it into this file's cache):
-the kernel passes them in ``consts`` (:data:`CONSTS`).
+interval neighbour reaches across them (:func:`parabola`; sweep_hic reads it from here). No
+constant of headneck_ros.metrics is read as a global (numba would freeze it into this file's
+cache): the kernel passes them in ``consts`` (:data:`CONSTS`).
 """
 
 import math
@@ -48,6 +48,9 @@ import numpy as np
 
 JUMP_GAP = 1e-8
 """s: samples closer than this are the left and right limits of a load jump."""
+
+WINDOW_SLACK = 1e-9
+"""As headneck_ros.metrics.acceleration: a window (or duration) of exactly W counts."""
 
 (C_G0, C_BRIC, C_NIJ_T, C_NIJ_C, C_NIJ_F, C_NIJ_E, C_DAMAGE_K, C_DAMAGE_A1, C_DAMAGE_BETA,
  C_HIC15, C_HIC36, C_A3MS) = range(12)
@@ -62,29 +65,56 @@ _NEWTON = 40  # iterations at most locating a DAMAGE extremum (about 5 are used)
 
 
 @njit(cache=True, nogil=True)
-def _parabola_peak(t0, y0, t1, y1, t2, y2):
-    """Return the vertex (t, y) of the parabola through three points (t1 at y1 if none)."""
-    h0, h1 = t1 - t0, t2 - t1
-    d0, d1 = (y1 - y0) / h0, (y2 - y1) / h1
-    curv = (d1 - d0) / (h0 + h1)          # the leading coefficient
-    if curv == 0.0:
-        return t1, y1
-    # y = y1 + b (t - t1) + curv (t - t1)^2, b the slope at t1.
+def quadratic_roots(qa, qb, qc):
+    """Both real roots of qa x^2 + qb x + qc (NaN where none), the stable form of metrics."""
+    disc = qb * qb - 4.0 * qa * qc
+    if not disc >= 0.0:
+        return math.nan, math.nan
+    q = -0.5 * (qb + (1.0 if qb >= 0.0 else -1.0) * math.sqrt(disc))
+    r1 = q / qa if qa != 0.0 else math.nan
+    r2 = qc / q if q != 0.0 else math.nan
+    return r1, r2
+
+
+@njit(cache=True, nogil=True)
+def parabola(t, y, n, first):
+    """
+    Return (d0, c) of the parabola through samples first..first+2 of y[:n].
+
+    d0 is the slope of its first interval, c its leading coefficient: y = y0 + d0 (x - t0)
+    + c (x - t0) (x - t1). (NaN, NaN) where there is no such parabola or it spans a jump.
+    """
+    if first < 0 or first + 2 >= n:
+        return math.nan, math.nan
+    h0, h1 = t[first + 1] - t[first], t[first + 2] - t[first + 1]
+    if h0 <= JUMP_GAP or h1 <= JUMP_GAP:
+        return math.nan, math.nan
+    d0 = (y[first + 1] - y[first]) / h0
+    return d0, ((y[first + 2] - y[first + 1]) / h1 - d0) / (h0 + h1)
+
+
+@njit(cache=True, nogil=True)
+def _vertex(t, y, n, j):
+    """Return the parabola's vertex value through samples j-1..j+1 if between them, else y[j]."""
+    d0, curv = parabola(t, y, n, j - 1)
+    if not curv != 0.0:  # none (NaN) or a line
+        return y[j]
+    h0, h1 = t[j] - t[j - 1], t[j + 1] - t[j]
+    # y = y_j + b (t - t_j) + curv (t - t_j)^2, b the slope at t_j.
     b = d0 + curv * h0
     s = -b / (2.0 * curv)
     if s < -h0 or s > h1:
-        return t1, y1
-    return t1 + s, y1 + b * s + curv * s * s
+        return y[j]
+    return y[j] + b * s + curv * s * s
 
 
 @njit(cache=True, nogil=True)
 def _refined(t, y, n, j):
     """Return y[j], or the vertex of the parabola through it and its neighbours if further out."""
     best = y[j]
-    if 0 < j < n - 1 and t[j] - t[j - 1] > JUMP_GAP and t[j + 1] - t[j] > JUMP_GAP:
-        _, v = _parabola_peak(t[j - 1], y[j - 1], t[j], y[j], t[j + 1], y[j + 1])
-        if abs(v) > abs(best) and v * best > 0.0:
-            best = v
+    v = _vertex(t, y, n, j)
+    if abs(v) > abs(best) and v * best > 0.0:
+        best = v
     return best
 
 
@@ -146,17 +176,6 @@ def _osc_state(k, c, d0, v0, u0, u1, u2, tau):
 
 
 @njit(cache=True, nogil=True)
-def _parabola_curvature(t, y, n, first):
-    """Return the leading coefficient of the parabola through samples first..first+2 (or NaN)."""
-    if first < 0 or first + 2 >= n:
-        return math.nan
-    h0, h1 = t[first + 1] - t[first], t[first + 2] - t[first + 1]
-    if h0 <= JUMP_GAP or h1 <= JUMP_GAP:
-        return math.nan
-    return ((y[first + 2] - y[first + 1]) / h1 - (y[first + 1] - y[first]) / h0) / (h0 + h1)
-
-
-@njit(cache=True, nogil=True)
 def damage(t, alpha, n, k, a1, beta):
     """
     DAMAGE of alpha on t[:n]: beta max|d| of d'' + a1 k d' + k d = alpha (metrics.damage).
@@ -177,9 +196,9 @@ def damage(t, alpha, n, k, a1, beta):
     last_h = -1.0
     p11 = p12 = p21 = p22 = 0.0
     # The curvature of the parabola through samples i-1..i+1 (each serves two intervals).
-    left = _parabola_curvature(t, alpha, n, -1)
+    left = parabola(t, alpha, n, -1)[1]
     for i in range(n - 1):
-        right = _parabola_curvature(t, alpha, n, i)
+        right = parabola(t, alpha, n, i)[1]
         # The mean of the curvatures of the interval's two parabolas (0 with none).
         u2 = 0.0
         if not (math.isnan(left) and math.isnan(right)):
@@ -263,10 +282,9 @@ def nij_peak(t, fz, my, nij, n):
         if nij[i] > nij[j]:
             j = i
     best = nij[j]
-    if 0 < j < n - 1 and t[j] - t[j - 1] > JUMP_GAP and t[j + 1] - t[j] > JUMP_GAP:
+    if 0 < j < n - 1:
         same = (fz[j - 1] >= 0.0) == (fz[j] >= 0.0) == (fz[j + 1] >= 0.0) and \
             (my[j - 1] >= 0.0) == (my[j] >= 0.0) == (my[j + 1] >= 0.0)
         if same:
-            _, v = _parabola_peak(t[j - 1], nij[j - 1], t[j], nij[j], t[j + 1], nij[j + 1])
-            best = max(best, v)
+            best = max(best, _vertex(t, nij, n, j))
     return best

@@ -13,25 +13,22 @@
 # limitations under the License.
 
 """
-Compiled HIC and a3ms of the sweep kernel: the acceleration metrics of headneck_ros.metrics.
+Compiled HIC of the sweep kernel: headneck_ros.metrics.hic read from few samples.
 
 Read to higher order from the few samples of a run's DTM steps, as
 :mod:`headneck_ros.sweep_metrics` explains: HIC integrates |a| by piecewise quadratics (the mean
 of the two parabolas through each interval's neighbours, fourth order) and refines the best pair
-of samples with the closed forms of :func:`headneck_ros.metrics.hic`; a3ms measures
-{|a| >= A} with the level crossings read by parabolas. Samples closer than
-``sweep_metrics.JUMP_GAP`` are the two sides of a load jump. ``JUMP_GAP`` is defined once, in
-sweep_metrics; numba freezes it into this file's cache too, so after changing it delete
-``headneck_ros/__pycache__/*.nb[ic]``.
+of samples with the closed forms of :func:`headneck_ros.metrics.hic`. Samples closer than
+``sweep_metrics.JUMP_GAP`` are the two sides of a load jump. ``JUMP_GAP`` and ``WINDOW_SLACK``
+are defined once, in sweep_metrics; numba freezes them into this file's cache too, so after
+changing them delete ``headneck_ros/__pycache__/*.nb[ic]``.
 """
 
 import math
 
-from headneck_ros.sweep_metrics import JUMP_GAP
+from headneck_ros.sweep_metrics import JUMP_GAP, quadratic_roots, WINDOW_SLACK
 from numba import njit
 import numpy as np
-
-_WINDOW_SLACK = 1e-9  # as headneck_ros.metrics.acceleration: a window of exactly W counts
 
 
 @njit(cache=True, nogil=True)
@@ -79,18 +76,6 @@ def _hic_value(d, integral):
 
 
 @njit(cache=True, nogil=True)
-def _roots(qa, qb, qc):
-    """Both real roots of qa x^2 + qb x + qc (NaN where none), the stable form of metrics."""
-    disc = qb * qb - 4.0 * qa * qc
-    if not disc >= 0.0:
-        return math.nan, math.nan
-    q = -0.5 * (qb + (1.0 if qb >= 0.0 else -1.0) * math.sqrt(disc))
-    r1 = q / qa if qa != 0.0 else math.nan
-    r2 = qc / q if q != 0.0 else math.nan
-    return r1, r2
-
-
-@njit(cache=True, nogil=True)
 def _f_at(t, a, big_f, n, time, seg):
     """F at ``time`` inside segment seg (a linear there), from the sample's F."""
     x = time - t[seg]
@@ -115,7 +100,7 @@ def _refine_pair(t, a, big_f, n, limit, p, q, best):
     for i in (p, p + 1):
         # t1 = t_i, t2 = t_q + x: a(t2) d = 0.6 I.
         d0, i0 = t[q] - t[i], big_f[q] - big_f[i]
-        r1, r2 = _roots(0.7 * sq, 0.4 * aq + sq * d0, aq * d0 - 0.6 * i0)
+        r1, r2 = quadratic_roots(0.7 * sq, 0.4 * aq + sq * d0, aq * d0 - 0.6 * i0)
         for x in (r1, r2):
             d = d0 + x
             if x > 0.0 and x < hq and d > 0.0 and d <= limit:
@@ -123,7 +108,7 @@ def _refine_pair(t, a, big_f, n, limit, p, q, best):
     for j in (q, q + 1):
         # t1 = t_p + x, t2 = t_j: a(t1) d = 0.6 I.
         d1, i1 = t[j] - t[p], big_f[j] - big_f[p]
-        r1, r2 = _roots(-0.7 * sp, -0.4 * ap + sp * d1, ap * d1 - 0.6 * i1)
+        r1, r2 = quadratic_roots(-0.7 * sp, -0.4 * ap + sp * d1, ap * d1 - 0.6 * i1)
         for x in (r1, r2):
             d = d1 - x
             if x > 0.0 and x < hp and d > 0.0 and d <= limit:
@@ -131,8 +116,8 @@ def _refine_pair(t, a, big_f, n, limit, p, q, best):
     spq = sp * sq
     if q > p and spq != 0.0:
         dt, df = t[q] - t[p], big_f[q] - big_f[p]
-        r1, r2 = _roots(0.7 * (sp - sq), dt * spq - aq * sp + ap * sq,
-                        0.3 * aq * aq * sp - 0.3 * ap * ap * sq - 0.6 * df * spq)
+        r1, r2 = quadratic_roots(0.7 * (sp - sq), dt * spq - aq * sp + ap * sq,
+                                 0.3 * aq * aq * sp - 0.3 * ap * ap * sq - 0.6 * df * spq)
         for m in (r1, r2):
             x1, x2 = (m - ap) / sp, (m - aq) / sq
             d = dt + x2 - x1
@@ -205,7 +190,7 @@ def hic(t, a, big_f, n, window, floor=0.0):
     """
     if n < 2:
         return floor
-    limit = window * (1.0 + _WINDOW_SLACK)
+    limit = window * (1.0 + WINDOW_SLACK)
     bound = np.empty(n)
     reach = np.empty(n)
     # Sliding maxima of a and F over samples i .. J(i), J(i) the first sample past t_i + W
@@ -250,160 +235,3 @@ def hic(t, a, big_f, n, window, floor=0.0):
         for q in range(max(bj - 2, p), min(bj + 2, n - 1)):
             best = _refine_pair(t, a, big_f, n, limit, p, q, best)
     return best
-
-
-@njit(cache=True, nogil=True)
-def _measure_above(t, a, n, level):
-    """Return the measure of {t: a(t) >= level} of the piecewise-linear a (exact)."""
-    total = 0.0
-    for i in range(n - 1):
-        lo, hi = min(a[i], a[i + 1]), max(a[i], a[i + 1])
-        h = t[i + 1] - t[i]
-        if level <= lo:
-            total += h
-        elif level < hi:
-            total += h * (hi - level) / (hi - lo)
-    return total
-
-
-@njit(cache=True, nogil=True)
-def _parabola_crossing(t, a, n, first, i, level):
-    """
-    Return (x, |c|) of the parabola through samples first..first+2, c its curvature.
-
-    x is where it reaches ``level`` in [t_i, t_i+1]; (NaN, NaN) where it does not there or it
-    spans a jump.
-    """
-    if first < 0 or first + 2 >= n:
-        return math.nan, math.nan
-    t0, t1, t2 = t[first], t[first + 1], t[first + 2]
-    if t1 - t0 <= JUMP_GAP or t2 - t1 <= JUMP_GAP:
-        return math.nan, math.nan
-    y0, y1, y2 = a[first], a[first + 1], a[first + 2]
-    d0, d1 = (y1 - y0) / (t1 - t0), (y2 - y1) / (t2 - t1)
-    curv = (d1 - d0) / (t2 - t0)
-    # y = y0 + d0 (x - t0) + curv (x - t0) (x - t1) = level; in powers of s = x - t_i:
-    # c2 s^2 + c1 s + c0.
-    ti = t[i]
-    u0, u1 = ti - t0, ti - t1
-    c1 = d0 + curv * (u0 + u1)
-    c0 = y0 + d0 * u0 + curv * u0 * u1 - level
-    if curv != 0.0:
-        r1, r2 = _roots(curv, c1, c0)
-    else:
-        r1, r2 = math.nan, (-c0 / c1 if c1 != 0.0 else math.nan)
-    h = t[i + 1] - ti
-    for r in (r1, r2):
-        if r >= 0.0 and r <= h:
-            return ti + r, abs(curv)
-    return math.nan, math.nan
-
-
-@njit(cache=True, nogil=True)
-def _crossing(t, a, n, i, level):
-    """
-    Return where a reaches ``level`` in [t_i, t_i+1], by the parabolas through its neighbours.
-
-    The mean of the crossings of the parabolas through (i-1, i, i+1) and (i, i+1, i+2) that
-    fall in the interval (not across a jump); the linear one where neither does. Where one
-    parabola bends more than twice as much as the other, the other's alone: a = |(a_x, a_z)|
-    has a corner where the vector passes near zero, and a parabola through it misplaces a
-    crossing beside it (by microseconds at the foot of a 3 ms pulse: a3ms a percent off).
-    """
-    left, bend_left = _parabola_crossing(t, a, n, i - 1, i, level)
-    right, bend_right = _parabola_crossing(t, a, n, i, i, level)
-    if math.isnan(left) and math.isnan(right):
-        return t[i] + (t[i + 1] - t[i]) * (level - a[i]) / (a[i + 1] - a[i])
-    if math.isnan(left) or bend_left > 2.0 * bend_right:
-        return right
-    if math.isnan(right) or bend_right > 2.0 * bend_left:
-        return left
-    return 0.5 * (left + right)
-
-
-@njit(cache=True, nogil=True)
-def _measure_above_smooth(t, a, n, level, segments, count):
-    """
-    Return the measure of {a >= level}, the crossings located by :func:`_crossing`.
-
-    Over the segments ``segments[:count]`` (in order): those that reach the level.
-    """
-    total = 0.0
-    for r in range(count):
-        i = segments[r]
-        lo, hi = min(a[i], a[i + 1]), max(a[i], a[i + 1])
-        h = t[i + 1] - t[i]
-        if level <= lo:
-            total += h
-        elif level < hi:
-            x = _crossing(t, a, n, i, level)
-            total += (t[i + 1] - x) if a[i + 1] > a[i] else (x - t[i])
-    return total
-
-
-@njit(cache=True, nogil=True)
-def a3ms(t, a, n, duration):
-    """
-    Return the largest level A with |{t : a(t) >= A}| >= duration.
-
-    As :func:`headneck_ros.metrics.a3ms` (FMVSS 208 S6.3, cumulative): bisection on A for the
-    piecewise-linear a, then secant steps with the crossings read by parabolas
-    (:func:`_measure_above_smooth`). NaN when the record is shorter than ``duration``.
-    """
-    if n < 2 or t[n - 1] - t[0] < duration * (1.0 - _WINDOW_SLACK):
-        return math.nan
-    target = duration * (1.0 - _WINDOW_SLACK)
-    lo, hi = 0.0, 0.0
-    for i in range(n):
-        hi = max(hi, a[i])
-    if _measure_above(t, a, n, hi) >= target:
-        return hi
-    top = hi
-    # The segments that reach lo; those below a raised lo are dropped.
-    active = np.arange(n - 1)
-    n_active = n - 1
-    for _ in range(60):
-        mid = 0.5 * (lo + hi)
-        total = 0.0
-        for r in range(n_active):
-            i = active[r]
-            s_lo, s_hi = min(a[i], a[i + 1]), max(a[i], a[i + 1])
-            if mid <= s_lo:
-                total += t[i + 1] - t[i]
-            elif mid < s_hi:
-                total += (t[i + 1] - t[i]) * (s_hi - mid) / (s_hi - s_lo)
-        if total >= target:
-            lo = mid
-            keep = 0
-            for r in range(n_active):
-                i = active[r]
-                if max(a[i], a[i + 1]) > lo:
-                    active[keep] = i
-                    keep += 1
-            n_active = keep
-        else:
-            hi = mid
-        if hi - lo <= 1e-13 * hi:
-            break
-    # Secant on the smooth measure, from the linear answer, over the segments reaching half of
-    # it (the others add nothing at the levels tried: a step below half of it ends the search).
-    floor = 0.5 * lo
-    count = 0
-    for i in range(n - 1):
-        if max(a[i], a[i + 1]) > floor:
-            active[count] = i
-            count += 1
-    x0, x1 = lo, lo * (1.0 - 1e-3)
-    f0 = _measure_above_smooth(t, a, n, x0, active, count) - target
-    f1 = _measure_above_smooth(t, a, n, x1, active, count) - target
-    for _ in range(4):
-        if f1 == f0:
-            break
-        x2 = x1 - f1 * (x1 - x0) / (f1 - f0)
-        if not (x2 > floor and x2 < top):
-            break
-        x0, f0 = x1, f1
-        x1, f1 = x2, _measure_above_smooth(t, a, n, x2, active, count) - target
-        if abs(x1 - x0) <= 1e-12 * x1:
-            break
-    return x1 if abs(f1) < abs(f0) or f1 == f0 else x0
